@@ -1,0 +1,49 @@
+# PLOC Lab: two commands do all the set-up on a fresh Debian or Ubuntu machine.
+#   make demo   build the embedded default scene, print a report, write the BVH, trace and a picture
+#   make test   the whole test suite (PLOC_STRICT=1 turns skips for missing dependencies into failures)
+
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.ploc-installed
+APT_PACKAGES := $(shell grep -v '^\#' .ci/apt-packages.txt)
+JOBS ?= 2
+
+.PHONY: demo test setup system-packages clean
+
+# Each component adds its build steps to these lists in its own fragment (gpu/cuda/build.mk, ...):
+#   TEST_PREREQS  targets `make test` builds before running the suite
+#   DEMO_PREREQS  targets `make demo` builds first
+TEST_PREREQS :=
+DEMO_PREREQS :=
+-include gpu/cuda/build.mk gpu/gl/build.mk viz/build.mk viz/egui/build.mk docs/build.mk
+
+demo: $(STAMP) $(DEMO_PREREQS)
+	$(BIN)/ploc demo
+
+test: $(STAMP) $(TEST_PREREQS)
+	$(BIN)/python -m pytest -n $(JOBS) --dist loadgroup
+
+setup: $(STAMP)
+
+# Debian packages: installed when we are root, otherwise named so the user can install them.
+system-packages:
+	@missing=$$(for p in $(APT_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q "ok installed" || echo $$p; done); \
+	if [ -z "$$missing" ]; then exit 0; fi; \
+	if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+		echo "installing Debian packages: $$missing"; \
+		(apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	else \
+		echo "note: these Debian packages are missing and need root to install: $$missing"; \
+		echo "      sudo apt-get install $$missing"; \
+	fi
+
+$(STAMP): pyproject.toml .ci/apt-packages.txt
+	@$(MAKE) --no-print-directory system-packages
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e ".[all]"
+	touch $@
+
+clean:
+	rm -rf out build site .pytest_cache .hypothesis

@@ -1,0 +1,1 @@
+"""The `ploc` command line: one entry point with subcommands (see main.py)."""

@@ -1,0 +1,60 @@
+"""`ploc demo`: the main job on the embedded default scene (what `make demo` runs).
+
+Builds the default scene with the vectorized reference, once as a binary tree and once with
+adaptive collapsing, prints a short table, writes the BVH and the trace, and saves a picture of
+the clusters at a few iterations.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rich.console import Console
+from rich.table import Table
+
+from ..build import build
+from ..bvh import save_bvh
+from ..config import Config
+from ..scenes import DEFAULT_SCENE, load_scene
+from ..validate import validate
+
+
+def register(sub) -> None:
+    p = sub.add_parser("demo", help="build the default scene, report it, write the BVH, trace and a picture")
+    p.add_argument("--scene", default=DEFAULT_SCENE, help=f"scene to build (default {DEFAULT_SCENE})")
+    p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    p.set_defaults(run=run_demo)
+
+
+def run_demo(args) -> int:
+    from viz.snapshots import save_snapshots
+
+    console = Console()
+    scene = load_scene(args.scene)
+    out = Path(args.out)
+    stem = scene.name.replace("builtin:", "").replace("/", "_").split(":")[0]
+    table = Table(title=f"PLOC on {scene.name} ({len(scene)} {scene.kind}), vectorized reference")
+    for column in ("leaf policy", "iterations", "nodes", "leaves", "SAH cost", "build time", "valid"):
+        table.add_column(column, justify="right")
+    ok = True
+    for leaves in ("1", "adaptive"):
+        config = Config(leaves=leaves)
+        result = build(scene, config, impl="vectorized", record=leaves == "1")
+        verdict = validate(result.bvh, scene.boxes)
+        ok &= verdict.valid
+        table.add_row(leaves, str(result.iterations), str(result.bvh.node_count), str(result.bvh.leaf_count),
+                      f"{result.sah_cost():.2f}", f"{result.build_seconds * 1e3:.1f} ms", str(verdict))
+        save_bvh(out / f"{stem}-{leaves}.bvh", result.bvh,
+                 {"config": config.to_json(), "execution": "vectorized", "scene": scene.name})
+        if result.trace is not None:
+            trace = result.trace
+            trace.save(out / f"{stem}.trace")
+    console.print(table)
+    picture = save_snapshots(trace, out / f"{stem}-clusters.png")
+    for path, what in ((out / f"{stem}-1.bvh", "BVH, one primitive per leaf"),
+                       (out / f"{stem}-adaptive.bvh", "BVH, adaptive SAH leaves"),
+                       (out / f"{stem}.trace", "trace of the binary build (ploc compare, the debugger and viz read it)"),
+                       (picture, "clusters at four iterations")):
+        console.print(f"wrote {path}  ({what})", highlight=False, soft_wrap=True)
+    console.print(f"next: ploc build {scene.name} --explain", highlight=False, soft_wrap=True)
+    return 0 if ok else 1

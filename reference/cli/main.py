@@ -1,0 +1,37 @@
+"""`ploc`: one entry point, one subcommand per job. Bad input exits with 2 and one clear line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import PlocError
+from . import build, demo, tools
+
+SUBCOMMANDS = (build, tools, demo)
+
+
+def parser() -> argparse.ArgumentParser:
+    from .. import __version__
+
+    p = argparse.ArgumentParser(prog="ploc", description="PLOC Lab: build, trace, compare and inspect PLOC BVHs.")
+    p.add_argument("--version", action="version", version=f"ploc-lab {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in SUBCOMMANDS:
+        module.register(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except PlocError as e:
+        print(f"ploc: error: {e}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,65 @@
+"""The registry of executions: the one place an execution is named, so it joins the shared tests.
+
+Each entry says how to import its build function and how to tell whether it can run here. The
+shared test suite parametrizes over `names()`, so a new execution (native, cuda, gl) is tested
+for equivalence with the reference the moment it is registered here.
+
+A build function has the signature
+
+    build(boxes: (N, 2, 3) float32, config: Config, record: TraceRecorder | None,
+          progress: Callable[[int], None] | None) -> BuildOutput
+
+and must return the reference's tree bit for bit (and record the same trace when asked).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from typing import Callable
+
+
+@dataclass(frozen=True)
+class Execution:
+    name: str
+    summary: str
+    target: str                      # "module:function" of the build function
+    probe: str | None = None         # "module:function" returning None if usable, else the reason
+    needs_gpu: bool = False          # tests of a GPU execution may skip in strict mode
+
+    def load(self) -> Callable:
+        module, _, attr = self.target.partition(":")
+        return getattr(importlib.import_module(module), attr)
+
+    def unavailable(self) -> str | None:
+        """None when this execution can run on this machine, else why not."""
+        if self.probe is None:
+            return None
+        module, _, attr = self.probe.partition(":")
+        try:
+            return getattr(importlib.import_module(module), attr)()
+        except ImportError as e:
+            return f"{self.name}: {e}"
+
+
+REGISTRY: dict[str, Execution] = {
+    e.name: e
+    for e in (
+        Execution("sequential", "plain Python loops: the executable specification",
+                  "reference.sequential:build_sequential"),
+        Execution("vectorized", "numpy, one array operation per step (what each GPU thread does)",
+                  "reference.vectorized:build_vectorized"),
+    )
+}
+
+
+def names() -> list[str]:
+    return list(REGISTRY)
+
+
+def get(name: str) -> Execution:
+    from .errors import ConfigError
+
+    if name not in REGISTRY:
+        raise ConfigError(f"unknown execution {name!r}; registered: {', '.join(REGISTRY)}")
+    return REGISTRY[name]

@@ -1,0 +1,66 @@
+"""Termination on adversarial input: ties everywhere, tiny N, flat scenes, huge radii."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from reference import Config, build, executions, load_scene, validate
+
+IMPLS = executions.names()
+
+
+@pytest.mark.parametrize("impl", IMPLS)
+@pytest.mark.parametrize("n", [1, 2, 3, 5, 64, 100, 257])
+def test_copies_of_one_triangle(impl, n):
+    scene = load_scene(f"builtin:copies:n={n}")
+    robust = build(scene, Config(ties="robust"), impl=impl)
+    paper = build(scene, Config(ties="paper", radius=2), impl=impl)
+    bound = math.ceil(math.log2(n)) + 2 if n > 1 else 0
+    assert robust.iterations <= bound, f"robust: {robust.iterations} iterations for {n} copies (bound {bound})"
+    assert paper.iterations == n - 1, "paper rule: one merge per iteration when every distance is equal"
+    for result in (robust, paper):
+        assert validate(result.bvh, scene.boxes).valid
+
+
+@pytest.mark.parametrize("impl", IMPLS)
+@pytest.mark.parametrize("flat_axes", [(2,), (1, 2), (0, 1, 2)])
+@pytest.mark.parametrize("leaves", ["1", "adaptive"])
+def test_flat_scenes(impl, flat_axes, leaves):
+    rng = np.random.default_rng(len(flat_axes))
+    c = rng.random((200, 3), dtype=np.float32)
+    c[:, list(flat_axes)] = np.float32(0.5)
+    e = np.where(np.isin(np.arange(3), flat_axes), 0, 0.01).astype(np.float32)
+    boxes = np.stack([c - e, c + e], axis=1)
+    result = build(boxes, Config(leaves=leaves), impl=impl, record=True)
+    assert validate(result.bvh, boxes).valid
+    codes = result.trace.arrays["morton/codes"]
+    if len(flat_axes) == 3:
+        assert np.all(codes == 0), "a point scene quantises every axis to cell 0"
+
+
+@pytest.mark.parametrize("impl", IMPLS)
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_tiny_scenes(impl, n):
+    boxes = np.stack([np.arange(n * 3, dtype=np.float32).reshape(n, 3)] * 2, axis=1)
+    for leaves in ("1", "adaptive", "2"):
+        result = build(boxes, Config(leaves=leaves), impl=impl)
+        assert validate(result.bvh, boxes).valid
+        if n == 1:
+            assert result.bvh.node_count == 1 and result.bvh.leaf_count == 1
+        else:  # the root is never a leaf, so at least two leaves hang below it
+            assert result.bvh.left[0] >= 0 and result.bvh.leaf_count >= 2
+        if leaves == "1":
+            assert result.bvh.node_count == 2 * n - 1
+        assert result.iterations == n - 1
+
+
+@pytest.mark.parametrize("impl", IMPLS)
+def test_radius_larger_than_cluster_count(impl):
+    scene = load_scene("builtin:teaching")
+    wide = build(scene, Config(radius=10_000), impl=impl)
+    clamped = build(scene, Config(radius=len(scene) - 1), impl=impl)
+    assert wide.digest == clamped.digest
+    assert validate(wide.bvh, scene.boxes).valid

@@ -1,0 +1,94 @@
+"""The trace format: it round-trips, it is what the executions did, and comparisons name the
+first divergence."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from reference import Config, Trace, TraceError, build, load_scene
+from reference.compare import compare_traces
+
+
+@pytest.fixture(scope="module")
+def trace():
+    return build(load_scene("builtin:room"), Config(leaves="adaptive"), impl="vectorized", record=True).trace
+
+
+def test_round_trip(tmp_path, trace):
+    path = trace.save(tmp_path / "room.trace")
+    again = Trace.load(path)
+    assert compare_traces(trace, again) is None
+    assert again.meta["digest"] == trace.bvh().digest()
+    assert set(again.arrays) == set(trace.arrays)
+
+
+def test_readable_without_python_specific_formats(tmp_path, trace):
+    """The file is a plain zip: meta.json plus .npy arrays (no pickles, no floats as text)."""
+    path = trace.save(tmp_path / "room.trace")
+    with zipfile.ZipFile(path) as z:
+        names = set(z.namelist())
+        meta = json.loads(z.read("meta.json"))
+    assert meta["format"] == "ploc-trace" and meta["version"] == 1
+    assert names == {"meta.json"} | {f"{name}.npy" for name in meta["arrays"]}
+    assert not any(isinstance(v, float) for v in meta.values() if not isinstance(v, dict))
+
+
+def test_iterations_are_consistent(trace):
+    """Each iteration's compaction produces the next iteration's cluster array."""
+    for k in range(trace.iterations - 1):
+        it, nxt = trace.iteration(k), trace.iteration(k + 1)
+        kept = it["next_position"] >= 0
+        survivors = np.where(it["new_node"] >= 0, it["new_node"], it["clusters"])[kept]
+        assert np.array_equal(nxt["clusters"][it["next_position"][kept]], survivors)
+    assert trace.cluster_counts()[0] == trace.primitives
+
+
+def test_compare_names_first_divergence(trace):
+    broken = Trace(dict(trace.meta), {k: v.copy() for k, v in trace.arrays.items()})
+    k = 3
+    off = int(broken.arrays["iterations/offsets"][k])
+    nn = broken.arrays["iterations/nn"]
+    nn[off + 5] = nn[off + 5] + 1
+    d = compare_traces(trace, broken)
+    assert d is not None
+    assert (d.step, d.iteration, d.index, d.field) == ("search", 3, 5, "nn")
+    assert "iteration 3" in str(d) and "cluster 5" in str(d)
+
+
+def test_compare_different_configs():
+    scene = load_scene("builtin:teaching")
+    a = build(scene, Config(radius=1), impl="vectorized", record=True).trace
+    b = build(scene, Config(radius=2), impl="vectorized", record=True).trace
+    d = compare_traces(a, b)
+    assert d.step == "input" and d.field == "config"
+
+
+def test_truncated_and_corrupt_files(tmp_path, trace):
+    path = trace.save(tmp_path / "room.trace")
+    data = path.read_bytes()
+    (tmp_path / "cut.trace").write_bytes(data[: len(data) // 2])
+    with pytest.raises(TraceError, match="cut.trace"):
+        Trace.load(tmp_path / "cut.trace")
+    (tmp_path / "junk.trace").write_bytes(b"not a zip at all")
+    with pytest.raises(TraceError, match="junk.trace"):
+        Trace.load(tmp_path / "junk.trace")
+    with pytest.raises(TraceError, match="not found"):
+        Trace.load(tmp_path / "missing.trace")
+
+
+def test_newer_version_is_refused(tmp_path, trace):
+    newer = Trace(dict(trace.meta, version=2), trace.arrays)
+    path = newer.save(tmp_path / "v2.trace")
+    with pytest.raises(TraceError, match="version 2 is newer"):
+        Trace.load(path)
+
+
+def test_failed_write_leaves_no_file(tmp_path, trace):
+    bad = Trace(trace.meta, dict(trace.arrays, broken=np.array([object()])))
+    with pytest.raises(ValueError):
+        bad.save(tmp_path / "half.trace")
+    assert list(tmp_path.iterdir()) == []
