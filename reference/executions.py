@@ -26,6 +26,8 @@ class Execution:
     target: str                      # "module:function" of the build function
     probe: str | None = None         # "module:function" returning None if usable, else the reason
     needs_gpu: bool = False          # tests of a GPU execution may skip in strict mode
+    kind: str = "ploc"               # "ploc": must match the reference bit for bit;
+                                     # "baseline": another builder (LBVH, sweep SAH, ...), compared by quality
 
     def load(self) -> Callable:
         module, _, attr = self.target.partition(":")
@@ -53,8 +55,9 @@ REGISTRY: dict[str, Execution] = {
 }
 
 
-def names() -> list[str]:
-    return list(REGISTRY)
+def names(kind: str | None = "ploc") -> list[str]:
+    """Registered executions of `kind` ("ploc" by default; None for every builder)."""
+    return [name for name, e in REGISTRY.items() if kind is None or e.kind == kind]
 
 
 def get(name: str) -> Execution:

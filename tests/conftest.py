@@ -34,7 +34,7 @@ def shared_scene(name: str):
     folder = shared_scenes_dir()
     if folder is None or not (folder / f"{name}.npy").exists():
         pytest.skip(f"shared scene {name}.npy not found (looked in ../shared/scenes and $PLOC_SHARED_SCENES)")
-    return load_scene(str(folder / f"{name}.npy"))
+    return load_scene(f"shared:{name}")
 
 
 @functools.lru_cache(maxsize=None)
@@ -47,6 +47,29 @@ def scene(spec: str):
 def cached_build(spec: str, impl: str, radius: int, ties: str, leaves: str, record: bool = True):
     """Builds are deterministic, so tests that need the same one share it within a worker."""
     return build(scene(spec), Config(radius=radius, ties=ties, leaves=leaves), impl=impl, record=record)
+
+
+def execution_params(include_sequential: bool = True) -> list:
+    """The registered PLOC executions as pytest params; GPU ones carry the `gpu` mark, so strict
+    mode lets them skip where no CUDA device exists, and only them."""
+    from reference import executions
+
+    params = []
+    for name in executions.names():
+        if name == "sequential" and not include_sequential:
+            continue
+        marks = [pytest.mark.gpu] if executions.get(name).needs_gpu else []
+        params.append(pytest.param(name, marks=marks, id=name))
+    return params
+
+
+def require_execution(name: str) -> None:
+    """Skip (with the probe's reason) when an execution cannot run here."""
+    from reference import executions
+
+    reason = executions.get(name).unavailable()
+    if reason:
+        pytest.skip(f"{name} unavailable: {reason}")
 
 
 @pytest.fixture

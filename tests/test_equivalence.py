@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from reference import executions
-from tests.conftest import cached_build, scene
+from tests.conftest import cached_build, execution_params, require_execution, scene
 from tests.helpers import assert_same_run, assert_valid
 
 SCENES = ["builtin:teaching", "builtin:city", "builtin:random", "builtin:room", "builtin:copies",
@@ -19,23 +18,15 @@ SCENES = ["builtin:teaching", "builtin:city", "builtin:random", "builtin:room", 
 SCENE_PARAMS = [pytest.param(spec, marks=pytest.mark.xdist_group(spec)) for spec in SCENES]
 RADII = [1, 2, 8, 25, 100]
 LEAVES = ["1", "adaptive", "4"]
-OTHERS = [name for name in executions.names() if name != "sequential"]
 
 
-def _available(impl: str) -> None:
-    execution = executions.get(impl)
-    reason = execution.unavailable()
-    if reason:
-        pytest.skip(f"{impl} unavailable: {reason}")
-
-
-@pytest.mark.parametrize("impl", OTHERS)
+@pytest.mark.parametrize("impl", execution_params(include_sequential=False))
 @pytest.mark.parametrize("leaves", LEAVES)
 @pytest.mark.parametrize("radius", RADII)
 @pytest.mark.parametrize("ties", ["robust", "paper"])
 @pytest.mark.parametrize("spec", SCENE_PARAMS)
 def test_same_run_as_sequential(spec, ties, radius, leaves, impl):
-    _available(impl)
+    require_execution(impl)
     expected = cached_build(spec, "sequential", radius, ties, leaves)
     actual = cached_build(spec, impl, radius, ties, leaves)
     label = f"{spec} ties={ties} r={radius} leaves={leaves}"
@@ -44,9 +35,9 @@ def test_same_run_as_sequential(spec, ties, radius, leaves, impl):
     assert_valid(expected, scene(spec), label)
 
 
-@pytest.mark.parametrize("impl", executions.names())
+@pytest.mark.parametrize("impl", execution_params())
 def test_same_digest_every_run(impl):
-    _available(impl)
+    require_execution(impl)
     first = cached_build("builtin:room", impl, 14, "robust", "adaptive", record=False)
     again = cached_build.__wrapped__("builtin:room", impl, 14, "robust", "adaptive", record=False)
     assert first.digest == again.digest

@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference import Config, build, executions
+from reference import Config, build
+from tests.conftest import execution_params, require_execution
 from reference.geometry import frame_scale, surface_area
 
 
@@ -38,10 +39,11 @@ def brute_force_nn(lo, hi, ties):
     return nn
 
 
-@pytest.mark.parametrize("impl", executions.names())
+@pytest.mark.parametrize("impl", execution_params())
 @pytest.mark.parametrize("ties", ["robust", "paper"])
 @pytest.mark.parametrize("case", range(6))
 def test_full_window_equals_brute_force(impl, ties, case):
+    require_execution(impl)
     rng = np.random.default_rng(case)
     n = int(rng.integers(2, 40))
     boxes = random_boxes(rng, n, grid=case % 2 == 1)

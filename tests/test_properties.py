@@ -33,6 +33,7 @@ configs = st.builds(Config, radius=st.integers(1, 30), ties=st.sampled_from(["ro
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scenes(), configs)
 def test_valid_deterministic_and_equivalent(primitives, config):
+    # Executions that cannot run here are covered (and reported) by the parametrized suites.
     runs = {impl: build(primitives, config, impl=impl, record=True) for impl in executions.names()
             if executions.get(impl).unavailable() is None}
     reference = runs["sequential"]

@@ -363,6 +363,12 @@ def test_binary_stl_claiming_a_billion_triangles_fails_fast(tmp_path):
     assert time.perf_counter() - start < 1.0
 
 
+def test_binary_stl_with_trailing_bytes_is_named(tmp_path):
+    path = tmp_path / "padded.stl"
+    path.write_bytes(binary_stl(np.zeros((2, 3, 3), dtype=np.float32)) + b"\0" * 7)
+    scene_error(path, "7 bytes of trailing data", "2 triangles (184 bytes)")
+
+
 def test_binary_ply_claiming_huge_counts_fails_fast(tmp_path):
     header = ("ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\n"
               "property float x\nproperty float y\nproperty float z\nelement face 1000000000\n"

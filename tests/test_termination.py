@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from reference import Config, build, executions, load_scene, validate
+from reference import Config, build, load_scene, validate
+from tests.conftest import execution_params, require_execution
 
-IMPLS = executions.names()
 
 
-@pytest.mark.parametrize("impl", IMPLS)
+@pytest.mark.parametrize("impl", execution_params())
 @pytest.mark.parametrize("n", [1, 2, 3, 5, 64, 100, 257])
 def test_copies_of_one_triangle(impl, n):
+    require_execution(impl)
     scene = load_scene(f"builtin:copies:n={n}")
     robust = build(scene, Config(ties="robust"), impl=impl)
     paper = build(scene, Config(ties="paper", radius=2), impl=impl)
@@ -25,10 +26,11 @@ def test_copies_of_one_triangle(impl, n):
         assert validate(result.bvh, scene.boxes).valid
 
 
-@pytest.mark.parametrize("impl", IMPLS)
+@pytest.mark.parametrize("impl", execution_params())
 @pytest.mark.parametrize("flat_axes", [(2,), (1, 2), (0, 1, 2)])
 @pytest.mark.parametrize("leaves", ["1", "adaptive"])
 def test_flat_scenes(impl, flat_axes, leaves):
+    require_execution(impl)
     rng = np.random.default_rng(len(flat_axes))
     c = rng.random((200, 3), dtype=np.float32)
     c[:, list(flat_axes)] = np.float32(0.5)
@@ -41,9 +43,10 @@ def test_flat_scenes(impl, flat_axes, leaves):
         assert np.all(codes == 0), "a point scene quantises every axis to cell 0"
 
 
-@pytest.mark.parametrize("impl", IMPLS)
+@pytest.mark.parametrize("impl", execution_params())
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_tiny_scenes(impl, n):
+    require_execution(impl)
     boxes = np.stack([np.arange(n * 3, dtype=np.float32).reshape(n, 3)] * 2, axis=1)
     for leaves in ("1", "adaptive", "2"):
         result = build(boxes, Config(leaves=leaves), impl=impl)
@@ -57,8 +60,9 @@ def test_tiny_scenes(impl, n):
         assert result.iterations == n - 1
 
 
-@pytest.mark.parametrize("impl", IMPLS)
+@pytest.mark.parametrize("impl", execution_params())
 def test_radius_larger_than_cluster_count(impl):
+    require_execution(impl)
     scene = load_scene("builtin:teaching")
     wide = build(scene, Config(radius=10_000), impl=impl)
     clamped = build(scene, Config(radius=len(scene) - 1), impl=impl)

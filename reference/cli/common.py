@@ -13,7 +13,7 @@ def add_build_options(p) -> None:
     from .. import executions
 
     p.add_argument("scene", help="builtin:NAME[:k=v,...] or a mesh / .npy file (see `ploc scenes`)")
-    p.add_argument("--impl", default="auto", choices=["auto", *executions.names()],
+    p.add_argument("--impl", default="auto", choices=["auto", *executions.names(kind=None)],
                    help="which execution builds the tree (default: auto, the fastest available)")
     p.add_argument("--radius", "-r", type=int, default=Config.radius, help="search radius r (default 14)")
     p.add_argument("--ties", choices=TIE_RULES, default=Config.ties, help="tie rule (default robust)")

@@ -66,7 +66,7 @@ def run_check(args) -> int:
 
 def run_scenes(args) -> int:
     rows = [(f"builtin:{name}", text) for name, text in describe_builtins()]
-    rows += [(str(p), "shared scene") for p in shared_scene_paths()]
+    rows += [(f"shared:{p.stem}", f"shared scene ({p})") for p in shared_scene_paths()]
     if args.json:
         emit_json([{"scene": name, "description": text} for name, text in rows])
         return 0

@@ -24,7 +24,7 @@ from reference.scenes.validate import BOXES, TRIANGLES, check_primitives
 
 __all__ = [
     "DEFAULT_SCENE", "SUPPORTED_EXTENSIONS", "Scene", "SceneError", "builtin_names",
-    "check_primitives", "describe_builtins", "load_scene", "shared_scene_paths",
+    "check_primitives", "describe_builtins", "load_scene", "shared_scene_path", "shared_scene_paths",
     "shared_scenes_dir",
 ]
 
@@ -67,11 +67,29 @@ class Scene:
         return f"Scene({self.name!r}, {len(self)} {self.kind})"
 
 
+SHARED_PREFIX = "shared:"
+
+
 def load_scene(spec: str | os.PathLike) -> Scene:
-    """Load `builtin:NAME[:key=value,...]` or a scene file; raises SceneError on bad input."""
+    """Load `builtin:NAME[:key=value,...]`, `shared:NAME` (a scene of ../shared/scenes) or a scene
+    file; raises SceneError on bad input."""
     if is_builtin_spec(spec):
         return Scene(spec, make_builtin(spec))
+    if isinstance(spec, str) and spec.startswith(SHARED_PREFIX):
+        return Scene(spec, read_scene_file(shared_scene_path(spec[len(SHARED_PREFIX):])))
     return Scene(os.fspath(spec), read_scene_file(spec))
+
+
+def shared_scene_path(name: str) -> Path:
+    """The file of shared scene `name` (e.g. "bunny"); SceneError naming what exists if absent."""
+    folder = shared_scenes_dir()
+    if folder is None:
+        raise SceneError(f"{SHARED_PREFIX}{name}: no shared scenes folder (../shared/scenes or $PLOC_SHARED_SCENES)")
+    path = folder / f"{name}.npy"
+    if not path.is_file():
+        known = ", ".join(p.stem for p in shared_scene_paths()) or "none"
+        raise SceneError(f"{SHARED_PREFIX}{name}: not in {folder} (shared scenes: {known})")
+    return path
 
 
 def shared_scenes_dir() -> Path | None:

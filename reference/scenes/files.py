@@ -361,8 +361,8 @@ def scan_stl(file: Path) -> str | None:
         elif words[:2] == ["outer", "loop"]:
             in_loop, vertices, problem = True, 0, None
         elif words[:1] == ["endloop"]:
-            problem = None if vertices == 3 or not in_loop else \
-                f"facet has {vertices} vertices, expected 3"
+            wrong = in_loop and vertices != 3
+            problem = f"facet has {vertices} vertices, expected 3" if wrong else None
             in_loop = False
         else:
             continue
