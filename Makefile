@@ -10,6 +10,7 @@ APT_PACKAGES := $(shell grep -v '^\#' .ci/apt-packages.txt)
 JOBS ?= 2
 
 .PHONY: demo test setup system-packages clean
+.DEFAULT_GOAL := demo
 
 # Each component adds its build steps to these lists in its own fragment (gpu/cuda/build.mk, ...):
 #   TEST_PREREQS  targets `make test` builds before running the suite
@@ -31,18 +32,20 @@ system-packages:
 	@missing=$$(for p in $(APT_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q "ok installed" || echo $$p; done); \
 	if [ -z "$$missing" ]; then exit 0; fi; \
 	if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
-		echo "installing Debian packages: $$missing"; \
-		(apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+		echo "installing Debian packages:" $$missing; \
+		( (apt-get update -qq || true) && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing ) \
+			> .apt-install.log 2>&1 || { cat .apt-install.log; exit 1; }; \
 	else \
-		echo "note: these Debian packages are missing and need root to install: $$missing"; \
-		echo "      sudo apt-get install $$missing"; \
+		echo "note: these Debian packages are missing and need root to install:" $$missing; \
+		echo "      sudo apt-get install" $$missing; \
 	fi
 
 $(STAMP): pyproject.toml .ci/apt-packages.txt
 	@$(MAKE) --no-print-directory system-packages
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e ".[all]"
+	@echo "installing Python packages into $(VENV) (log: .pip-install.log)"
+	@{ $(BIN)/python -m pip install -q --upgrade pip && $(BIN)/python -m pip install -q -e ".[all]"; } \
+		> .pip-install.log 2>&1 || { cat .pip-install.log; exit 1; }
 	touch $@
 
 clean:

@@ -48,8 +48,11 @@ def primitive_boxes(primitives: np.ndarray) -> np.ndarray:
 
 
 def build(scene, config: Config | None = None, impl: str = "auto", record: bool = False,
-          progress=None) -> BuildResult:
-    """Build a BVH over `scene` (a Scene, or a validated (N, 3, 3) / (N, 2, 3) float32 array)."""
+          progress=None, auto=()) -> BuildResult:
+    """Build a BVH over `scene` (a Scene, or a validated (N, 3, 3) / (N, 2, 3) float32 array).
+
+    `auto` names Config fields (plan.AUTO_FIELDS) the plan chooses for this scene; the result's
+    config holds the chosen values."""
     from .scenes import Scene, check_primitives
 
     config = config or Config()
@@ -58,7 +61,8 @@ def build(scene, config: Config | None = None, impl: str = "auto", record: bool 
     else:
         primitives = check_primitives(scene, "input array")
     boxes = primitive_boxes(primitives)
-    plan = make_plan(len(boxes), config, impl)
+    plan = make_plan(boxes, config, impl, auto)
+    config = plan.config
     execution = executions.get(plan.impl)
     reason = execution.unavailable()
     if reason:
@@ -66,7 +70,7 @@ def build(scene, config: Config | None = None, impl: str = "auto", record: bool 
 
         raise ConfigError(f"execution {plan.impl} is not available here: {reason}")
     run = execution.load()
-    run_config = config.replace(radius=plan.radius)
+    run_config = plan.run_config
     recorder = TraceRecorder() if record else None
     start = time.perf_counter()
     output = run(boxes, run_config, recorder, progress)

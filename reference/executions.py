@@ -51,6 +51,19 @@ REGISTRY: dict[str, Execution] = {
                   "reference.sequential:build_sequential"),
         Execution("vectorized", "numpy, one array operation per step (what each GPU thread does)",
                   "reference.vectorized:build_vectorized"),
+        Execution("native", "C++17 on CCCL, Thrust's OpenMP backend: the CUDA build's source on the CPU",
+                  "gpu.cuda.native:build_native", probe="gpu.cuda.native:unavailable"),
+        Execution("cuda", "C++17 on CCCL for NVIDIA GPUs (nvcc, sm_80/sm_90): the production build",
+                  "gpu.cuda.native:build_cuda", probe="gpu.cuda.native:cuda_unavailable", needs_gpu=True),
+        Execution("gl", "GLSL 4.3 compute shaders (moderngl; EGL headless, llvmpipe without a GPU)",
+                  "gpu.gl.build:build_gl", probe="gpu.gl.context:unavailable"),
+        # Baselines (reference/baselines/): other builders, compared by quality, never bit for bit.
+        Execution("lbvh", "baseline: Karras 2012 linear BVH on the same Morton codes",
+                  "reference.baselines.lbvh:build_lbvh", kind="baseline"),
+        Execution("sweep", "baseline: top-down full-sweep SAH, the quality reference",
+                  "reference.baselines.sweep:build_sweep", kind="baseline"),
+        Execution("exact", "baseline: exact agglomerative clustering (Walter 2008), small scenes",
+                  "reference.baselines.exact:build_exact", kind="baseline"),
     )
 }
 

@@ -33,17 +33,33 @@ def distance(a: Box, b: Box) -> np.float32:
     return surface_area_xyz(*union(a, b))
 
 
-def morton_codes(frame_boxes: list[Box], morton_bits: int):
+def morton_codes(frame_boxes: list[Box], morton_bits: int, extended: bool = False, axes: str = "all"):
     """Step 2: quantise each centroid inside the centroid bounds and interleave its bits."""
     centroids = [tuple(centroid(b[a], b[a + 3]) for a in range(3)) for b in frame_boxes]
     lo = [min(c[a] for c in centroids) for a in range(3)]
     hi = [max(c[a] for c in centroids) for a in range(3)]
-    frame = morton.make_frame(np.array(lo, np.float32), np.array(hi, np.float32), morton_bits)
-    k = morton.bits_per_axis(morton_bits)
+    # Config.morton_extended (Vinkler et al. 2017, morton.py) also needs the scene box.
+    box_lo = [min(b[a] for b in frame_boxes) for a in range(3)] if extended else None
+    box_hi = [max(b[a + 3] for b in frame_boxes) for a in range(3)] if extended else None
+    frame = morton.make_frame(np.array(lo, np.float32), np.array(hi, np.float32), morton_bits, extended,
+                              box_lo, box_hi)
+    k = morton.bits_per_axis(morton_bits, extended)
+    if axes == "nonflat":  # Config.morton_axes: a flat axis's bits go to the other axes (morton.py)
+        frame = morton.without_flat_axes(frame, morton_bits)
+        k = morton.axis_bits(frame, morton_bits) if len(frame.axes) < 3 else k
     codes = []
-    for c in centroids:
+    for b, c in zip(frame_boxes, centroids):
+        if len(frame.axes) < 3:  # flat axes left out: only the spreading axes are interleaved
+            q = [morton.quantise(c[a], frame.lo[a], frame.scale[a], k) for a in frame.axes]
+            codes.append(morton.interleave_axes(q, k))
+            continue
         q = [morton.quantise(c[a], frame.lo[a], frame.scale[a], k) for a in range(3)]
-        codes.append(morton.interleave(q[0], q[1], q[2], k))
+        code = morton.interleave(q[0], q[1], q[2], k)
+        if extended:  # the box size's cell, its bits inserted into the code
+            size = morton.box_size(b[3] - b[0], b[4] - b[1], b[5] - b[2])
+            cell = morton.quantise(size, F32(0.0), frame.size_scale, morton.SIZE_BITS[morton_bits])
+            code = morton.insert_size_bits(code, cell, morton_bits)
+        codes.append(code)
     return frame, codes
 
 
@@ -75,7 +91,7 @@ def build_sequential(boxes: np.ndarray, config, record=None, progress=None) -> B
     in_frame = [tuple(v * s for v in b) for b in raw]
 
     # Steps 2 and 3: Morton codes, then the stable sort by (code, primitive index).
-    frame, codes = morton_codes(in_frame, config.morton_bits)
+    frame, codes = morton_codes(in_frame, config.morton_bits, config.morton_extended, config.morton_axes)
     order = sorted(range(n), key=lambda p: (codes[p], p))
     if record is not None:
         record.morton(exponent, frame, np.array(codes, np.uint64), np.array(order, np.int32))
@@ -98,8 +114,9 @@ def build_sequential(boxes: np.ndarray, config, record=None, progress=None) -> B
 
         # Nearest-neighbour search in the window of radius r.
         nn, dist = [0] * c, [F32(0)] * c
+        radius = config.radius_at(iterations)  # Config.radius_schedule: "fixed" is config.radius
         for i in range(c):
-            nn[i], dist[i] = nearest_neighbour(i, cluster_boxes, config.radius, config.ties)
+            nn[i], dist[i] = nearest_neighbour(i, cluster_boxes, radius, config.ties)
 
         # Mutual merges: i and nn(i) merge when each is the other's nearest neighbour; the
         # lower slot does it. New ids by an exclusive prefix scan over the merge flags.

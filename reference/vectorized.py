@@ -26,10 +26,21 @@ def union_area(lo_a, hi_a, lo_b, hi_b):
     return surface_area(np.minimum(lo_a, lo_b), np.maximum(hi_a, hi_b))
 
 
-def morton_codes(frame_lo: np.ndarray, frame_hi: np.ndarray, morton_bits: int):
+def morton_codes(frame_lo: np.ndarray, frame_hi: np.ndarray, morton_bits: int, extended: bool = False,
+                 axes: str = "all"):
     c = centroid(frame_lo, frame_hi)
-    frame = morton.make_frame(c.min(axis=0), c.max(axis=0), morton_bits)
-    return frame, morton.codes_array(c, frame, morton_bits)
+    if not extended:
+        frame = morton.make_frame(c.min(axis=0), c.max(axis=0), morton_bits)
+        if axes == "nonflat":  # Config.morton_axes: mirrors sequential.morton_codes
+            frame = morton.without_flat_axes(frame, morton_bits)
+            if len(frame.axes) < 3:
+                return frame, morton.codes_array_axes(c, frame, morton_bits)
+        return frame, morton.codes_array(c, frame, morton_bits)
+    # Config.morton_extended (Vinkler et al. 2017): mirrors sequential.morton_codes.
+    frame = morton.make_frame(c.min(axis=0), c.max(axis=0), morton_bits, True, frame_lo.min(axis=0), frame_hi.max(axis=0))
+    d = frame_hi - frame_lo
+    cells = morton.size_cells_array(morton.box_size(d[:, 0], d[:, 1], d[:, 2]), frame, morton_bits)
+    return frame, morton.insert_size_bits_array(morton.codes_array(c, frame, morton_bits, True), cells, morton_bits)
 
 
 def nearest_neighbours(lo: np.ndarray, hi: np.ndarray, radius: int, ties: str):
@@ -71,7 +82,7 @@ def build_vectorized(boxes: np.ndarray, config, record=None, progress=None) -> B
     lo, hi = boxes[:, 0], boxes[:, 1]
     frame_lo, frame_hi = lo * s, hi * s
 
-    frame, codes = morton_codes(frame_lo, frame_hi, config.morton_bits)
+    frame, codes = morton_codes(frame_lo, frame_hi, config.morton_bits, config.morton_extended, config.morton_axes)
     order = np.lexsort((np.arange(n), codes)).astype(np.int32)
     if record is not None:
         record.morton(exponent, frame, codes, order)
@@ -86,7 +97,8 @@ def build_vectorized(boxes: np.ndarray, config, record=None, progress=None) -> B
 
     while len(clusters) > 1:
         c = len(clusters)
-        nn, dist = nearest_neighbours(c_lo, c_hi, config.radius, config.ties)
+        # Config.radius_schedule: the radius of this iteration ("fixed": config.radius).
+        nn, dist = nearest_neighbours(c_lo, c_hi, config.radius_at(len(batches)), config.ties)
 
         slots = np.arange(c)
         mutual = nn[nn] == slots

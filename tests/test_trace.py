@@ -24,6 +24,7 @@ def test_round_trip(tmp_path, trace):
     assert compare_traces(trace, again) is None
     assert again.meta["digest"] == trace.bvh().digest()
     assert set(again.arrays) == set(trace.arrays)
+    assert path.stat().st_mode & 0o400 and path.stat().st_mode & 0o040, "a normal file mode, not mkstemp's 0600"
 
 
 def test_readable_without_python_specific_formats(tmp_path, trace):

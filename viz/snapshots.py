@@ -27,13 +27,13 @@ def draw_clusters(ax, trace, iteration: int, axes=(0, 1)) -> int:
     """Draw the cluster boxes of one iteration, projected onto `axes`; returns how many were drawn."""
     from matplotlib.collections import PolyCollection
 
+    from .style import box_quads, morton_colours
+
     lo, hi = cluster_boxes(trace, iteration)
     a, b = axes
-    quads = np.stack([np.stack([lo[:, a], lo[:, b]], 1), np.stack([hi[:, a], lo[:, b]], 1),
-                      np.stack([hi[:, a], hi[:, b]], 1), np.stack([lo[:, a], hi[:, b]], 1)], axis=1)
-    colours = _cmap(np.arange(len(lo)) / max(len(lo) - 1, 1))  # colour follows the Morton order
-    ax.add_collection(PolyCollection(quads, facecolors=colours, edgecolors=colours * [0.6, 0.6, 0.6, 1],
-                                     alpha=0.35, linewidths=0.6))
+    colours = morton_colours(len(lo))  # colour follows the Morton order, as in every 2D view
+    ax.add_collection(PolyCollection(box_quads(lo, hi, axes), facecolors=colours,
+                                     edgecolors=colours * [0.6, 0.6, 0.6, 1], alpha=0.35, linewidths=0.6))
     scene_lo, scene_hi = trace.arrays["nodes/lo"][0], trace.arrays["nodes/hi"][0]
     pad = 0.02 * max(float(scene_hi[a] - scene_lo[a]), float(scene_hi[b] - scene_lo[b]), 1e-30)
     ax.set_xlim(scene_lo[a] - pad, scene_hi[a] + pad)
@@ -43,12 +43,6 @@ def draw_clusters(ax, trace, iteration: int, axes=(0, 1)) -> int:
     ax.set_xticks([])
     ax.set_yticks([])
     return len(lo)
-
-
-def _cmap(t):
-    import matplotlib
-
-    return matplotlib.colormaps["viridis"](t)
 
 
 def save_snapshots(trace, path, count: int = 4, axes=(0, 1)):

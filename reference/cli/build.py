@@ -7,9 +7,10 @@ from rich.table import Table
 
 from ..build import build
 from ..bvh import save_bvh
+from ..refit import DEFAULT_THRESHOLD, DEFORMATIONS
 from ..scenes import load_scene
 from ..validate import validate
-from .common import add_build_options, cluster_progress, config_from, emit_json
+from .common import add_build_options, auto_from, cluster_progress, config_from, emit_json
 
 
 def register(sub) -> None:
@@ -19,6 +20,14 @@ def register(sub) -> None:
     p.add_argument("--trace", help="also record the run and write the trace to this file")
     p.add_argument("--explain", action="store_true", help="print the build plan and why")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    # Quality metrics (reference/metrics/summary.py): computed for --json unless --no-metrics.
+    p.add_argument("--metrics", action="store_true", help="also compute the quality metrics for the table")
+    p.add_argument("--no-metrics", action="store_true", help="skip the quality metrics in --json")
+    # Animations (reference/refit.py): SCENE may be a folder of .npy frames or an (F, N, 3, 3) .npy.
+    p.add_argument("--frames", type=int, help="animate SCENE procedurally over this many frames (--deform)")
+    p.add_argument("--deform", choices=DEFORMATIONS, default="wave", help="the procedural animation (default wave)")
+    p.add_argument("--refit-threshold", type=float, default=DEFAULT_THRESHOLD,
+                   help=f"refit a frame while its SAH cost is below (1 + T) x the last rebuild's (default {DEFAULT_THRESHOLD})")
     p.set_defaults(run=run_build)
 
     t = sub.add_parser("trace", help="build and write the trace of the run")
@@ -31,7 +40,9 @@ def register(sub) -> None:
 def build_report(scene, args, trace_path=None) -> tuple[dict, object]:
     config = config_from(args)
     with cluster_progress(len(scene), not args.json) as progress:
-        result = build(scene, config, impl=args.impl, record=trace_path is not None, progress=progress)
+        result = build(scene, config, impl=args.impl, record=trace_path is not None, progress=progress,
+                       auto=auto_from(args))
+    config = result.config  # with the plan's choices for the fields left to it
     verdict = validate(result.bvh, scene.boxes)
     report = {
         "scene": scene.name,
@@ -41,6 +52,7 @@ def build_report(scene, args, trace_path=None) -> tuple[dict, object]:
         "ties": config.ties,
         "leaves": config.leaves,
         "morton_bits": config.morton_bits,
+        "morton_axes": config.morton_axes,
         "iterations": result.iterations,
         "nodes": result.bvh.node_count,
         "leaf_count": result.bvh.leaf_count,
@@ -52,6 +64,10 @@ def build_report(scene, args, trace_path=None) -> tuple[dict, object]:
         "build_seconds": result.build_seconds,
         "plan": result.plan.to_json(),
     }
+    if getattr(args, "metrics", False) or (args.json and not getattr(args, "no_metrics", True)):
+        from ..metrics.summary import tree_metrics
+
+        report["metrics"] = tree_metrics(scene, result)
     if trace_path is not None:
         report["trace"] = str(result.trace.save(trace_path))
     return report, result
@@ -59,11 +75,19 @@ def build_report(scene, args, trace_path=None) -> tuple[dict, object]:
 
 def print_report(report: dict, console: Console) -> None:
     table = Table(title=f"PLOC build of {report['scene']}", show_header=False)
-    for key in ("impl", "primitives", "radius", "ties", "leaves", "morton_bits", "iterations", "nodes",
+    for key in ("impl", "primitives", "radius", "ties", "leaves", "morton_bits", "morton_axes", "iterations", "nodes",
                 "leaf_count", "depth"):
         table.add_row(key, str(report[key]))
     table.add_row("SAH cost", f"{report['sah_cost']:.3f}  (c_T = 3, c_I = 2)")
     table.add_row("build time", f"{report['build_seconds'] * 1e3:.1f} ms")
+    metrics = report.get("metrics", {})
+    if "node_visits" in metrics.get("ray_cost", {}):
+        ray = metrics["ray_cost"]
+        table.add_row("ray cost", f"{ray['node_visits']:.2f} node visits, {ray['prim_tests']:.2f} triangle tests per ray")
+    if "overall" in metrics.get("window_error", {}):
+        table.add_row("window error", f"{100 * metrics['window_error']['overall']:.1f}% of searches")
+    if "agree" in metrics.get("embree_agreement", {}):
+        table.add_row("Embree hits", "agree on every ray" if metrics["embree_agreement"]["agree"] else "DISAGREE")
     table.add_row("valid", report["validation"])
     table.add_row("digest", report["digest"][:16])
     for key in ("bvh", "trace"):
@@ -73,6 +97,10 @@ def print_report(report: dict, console: Console) -> None:
 
 
 def run_build(args) -> int:
+    from ..refit import is_animation_file
+
+    if args.frames is not None or is_animation_file(args.scene):
+        return run_animation(args)
     scene = load_scene(args.scene)
     report, result = build_report(scene, args, args.trace)
     if args.out:
@@ -83,8 +111,40 @@ def run_build(args) -> int:
     else:
         console = Console()
         if args.explain:
-            console.print(result.plan.explain(), highlight=False)
+            console.print(result.plan.explain(), highlight=False, soft_wrap=True)
         print_report(report, console)
+    return 0 if report["valid"] else 1
+
+
+def run_animation(args) -> int:
+    """Build frame 0, then refit or rebuild each next frame; one table row per frame."""
+    from ..refit import build_animation, deformed, load_animation
+
+    if args.frames is not None:
+        scene = load_scene(args.scene)
+        animation = deformed(scene.primitives, args.deform, args.frames, scene.name)
+    else:
+        animation = load_animation(args.scene)
+    results = build_animation(animation, config_from(args), args.impl, args.refit_threshold, auto_from(args),
+                              check=True)
+    frames = [r.to_json() for r in results]
+    if args.out:
+        for r, row in zip(results, frames):
+            row["bvh"] = str(save_bvh(f"{args.out}/frame_{r.frame:04d}.bvh", r.bvh, {"frame": r.frame, "action": r.action}))
+    report = {"animation": animation.name, "threshold": args.refit_threshold, "frames": frames,
+              "builds": sum(r.action == "build" for r in results), "refits": sum(r.action == "refit" for r in results),
+              "seconds": sum(r.seconds for r in results), "valid": all(r.valid for r in results)}
+    if args.json:
+        emit_json(report)
+    else:
+        table = Table(title=f"{animation.name}: refit while SAH < (1 + {args.refit_threshold}) x last rebuild")
+        for column in ("frame", "action", "SAH cost", "growth", "time", "valid"):
+            table.add_column(column, justify="right")
+        for r in results:
+            growth = f"{r.growth:.3f}" if r.refit_growth is None else f"refit: {r.refit_growth:.3f}"
+            table.add_row(str(r.frame), r.action, f"{r.sah_cost:.2f}", growth, f"{r.seconds * 1e3:.1f} ms", str(r.valid))
+        table.caption = f"{report['builds']} builds, {report['refits']} refits, {report['seconds']:.2f} s in all"
+        Console().print(table)
     return 0 if report["valid"] else 1
 
 

@@ -6,7 +6,7 @@ import contextlib
 import json
 import sys
 
-from ..config import MORTON_BITS, TIE_RULES, Config
+from ..config import MORTON_AXES, MORTON_BITS, TIE_RULES, Config
 
 
 def add_build_options(p) -> None:
@@ -19,12 +19,23 @@ def add_build_options(p) -> None:
     p.add_argument("--ties", choices=TIE_RULES, default=Config.ties, help="tie rule (default robust)")
     p.add_argument("--leaves", default=Config.leaves,
                    help="1 (binary tree), adaptive (SAH collapse) or a maximum leaf size N (default 1)")
-    p.add_argument("--morton", type=int, choices=MORTON_BITS, default=Config.morton_bits,
-                   help="Morton code bits (default 30)")
+    p.add_argument("--morton", choices=[*map(str, MORTON_BITS), "auto"], default=str(Config.morton_bits),
+                   help="Morton code bits; auto: 63 when many primitives crowd 30-bit cells (default 30)")
+    p.add_argument("--morton-axes", choices=[*MORTON_AXES, "auto"], default=Config.morton_axes,
+                   help="nonflat leaves flat axes out of the codes; auto: the same (default all)")
 
 
 def config_from(args) -> Config:
-    return Config(radius=args.radius, ties=args.ties, leaves=args.leaves, morton_bits=args.morton)
+    """The Config the options give; a field set to `auto` keeps its default (see auto_from)."""
+    bits = Config.morton_bits if args.morton == "auto" else int(args.morton)
+    axes = Config.morton_axes if args.morton_axes == "auto" else args.morton_axes
+    return Config(radius=args.radius, ties=args.ties, leaves=args.leaves, morton_bits=bits, morton_axes=axes)
+
+
+def auto_from(args) -> tuple[str, ...]:
+    """The Config fields left to the build plan (`auto` on the command line)."""
+    return tuple(name for name, value in (("morton_bits", args.morton), ("morton_axes", args.morton_axes))
+                 if value == "auto")
 
 
 def emit_json(obj) -> None:

@@ -1,8 +1,9 @@
 """`ploc demo`: the main job on the embedded default scene (what `make demo` runs).
 
 Builds the default scene with the vectorized reference, once as a binary tree and once with
-adaptive collapsing, prints a short table, writes the BVH and the trace, and saves a picture of
-the clusters at a few iterations.
+adaptive collapsing, prints a short table, writes the BVHs and both traces, and saves what the
+visualizers make of the adaptive run: a picture of the clusters at a few iterations, an animation
+of the steps (viz/animate.py) and a 3D picture (viz/pyvista3d.py, offscreen).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from ..validate import validate
 
 
 def register(sub) -> None:
-    p = sub.add_parser("demo", help="build the default scene, report it, write the BVH, trace and a picture")
+    p = sub.add_parser("demo", help="build the default scene, report it, write BVHs, traces, pictures, an animation")
     p.add_argument("--scene", default=DEFAULT_SCENE, help=f"scene to build (default {DEFAULT_SCENE})")
     p.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     p.set_defaults(run=run_demo)
@@ -39,22 +40,36 @@ def run_demo(args) -> int:
     ok = True
     for leaves in ("1", "adaptive"):
         config = Config(leaves=leaves)
-        result = build(scene, config, impl="vectorized", record=leaves == "1")
+        result = build(scene, config, impl="vectorized", record=True)
         verdict = validate(result.bvh, scene.boxes)
         ok &= verdict.valid
         table.add_row(leaves, str(result.iterations), str(result.bvh.node_count), str(result.bvh.leaf_count),
                       f"{result.sah_cost():.2f}", f"{result.build_seconds * 1e3:.1f} ms", str(verdict))
         save_bvh(out / f"{stem}-{leaves}.bvh", result.bvh,
                  {"config": config.to_json(), "execution": "vectorized", "scene": scene.name})
-        if result.trace is not None:
+        if leaves == "1":
+            result.trace.save(out / f"{stem}.trace")
             trace = result.trace
-            trace.save(out / f"{stem}.trace")
+        else:
+            result.trace.save(out / f"{stem}-adaptive.trace")
+            adaptive = result.trace
     console.print(table)
     picture = save_snapshots(trace, out / f"{stem}-clusters.png")
+    from viz.animate import animate
+    from viz.pyvista3d import render_png
+
+    movie = animate(adaptive, out / f"{stem}-steps.gif", fps=2.5, detail=2)
+    render = render_png(adaptive, out / f"{stem}-3d.png", size=(440, 380))
     for path, what in ((out / f"{stem}-1.bvh", "BVH, one primitive per leaf"),
                        (out / f"{stem}-adaptive.bvh", "BVH, adaptive SAH leaves"),
                        (out / f"{stem}.trace", "trace of the binary build (ploc compare, the debugger and viz read it)"),
-                       (picture, "clusters at four iterations")):
+                       (out / f"{stem}-adaptive.trace", "trace of the adaptive build, collapse included"),
+                       (picture, "clusters at four iterations"),
+                       (movie["path"], f"animation: {movie['frames']} steps of the adaptive build"),
+                       (render["path"], "3D: clusters on the mesh, BVH boxes at depth "
+                                        f"{render['panels'][1]['depth']}, leaves after collapsing")):
         console.print(f"wrote {path}  ({what})", highlight=False, soft_wrap=True)
     console.print(f"next: ploc build {scene.name} --explain", highlight=False, soft_wrap=True)
+    console.print(f"      ploc view {out / f'{stem}-adaptive.trace'}   (step through it: arrow keys, slider)",
+                  highlight=False, soft_wrap=True)
     return 0 if ok else 1

@@ -6,9 +6,9 @@ import argparse
 import sys
 
 from ..errors import PlocError
-from . import build, demo, tools
+from . import bench, build, debug, demo, lesson, stress, tools, viz
 
-SUBCOMMANDS = (build, tools, demo)
+SUBCOMMANDS = (build, tools, demo, lesson, viz, bench, stress, debug)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -31,6 +31,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except BrokenPipeError:
         return 0
+    except OSError as e:  # writing an output failed (disk full, no permission): no partial file is left
+        print(f"ploc: error: {e.filename or 'output'}: {e.strerror or e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import os
 import struct
+import tokenize
 import warnings
 from pathlib import Path
 from typing import Callable, Iterator
@@ -72,7 +73,7 @@ def _read_npy_header(handle, source: str) -> tuple[np.dtype, tuple[int, ...]]:
         raise SceneError(f"{source}: unsupported .npy format version {version[0]}.{version[1]}")
     try:
         shape, _fortran_order, dtype = readers[version](handle)
-    except (ValueError, SyntaxError) as error:
+    except (ValueError, SyntaxError, tokenize.TokenError) as error:
         raise SceneError(f"{source}: corrupt .npy header ({error})") from error
     return dtype, tuple(shape)
 
@@ -110,10 +111,27 @@ def _read_mesh(file: Path, source: str, file_type: str) -> np.ndarray:
         raise _diagnose(file, source, file_type, is_text, problem) from error
     if len(triangles) == 0:
         raise _diagnose(file, source, file_type, is_text, "no triangles (empty, or points only)")
+    declared = _declared_faces(file, source, file_type)
+    if len(triangles) < declared:
+        # trimesh silently drops faces it cannot read (a cut last line, missing rows): a lost
+        # primitive must never pass, so the scanner names the line, or the counts are reported.
+        problem = f"{declared} faces declared but only {len(triangles)} triangles read (truncated or malformed)"
+        raise _diagnose(file, source, file_type, is_text, problem)
     where = first_nonfinite(triangles)
     if where is not None:
         raise _diagnose(file, source, file_type, is_text, where)
     return _to_float32(triangles, file, source, file_type, is_text)
+
+
+def _declared_faces(file: Path, source: str, file_type: str) -> int:
+    """A lower bound on the triangles a mesh file must yield (each face gives at least one)."""
+    if file_type == "obj":
+        data = file.read_bytes()
+        return data.count(b"\nf ") + data.startswith(b"f ")
+    if file_type == "ply":
+        _fmt, elements, _ = _read_ply_header(file, source)
+        return next((max(count, 0) for name, count, _ in elements if name == "face"), 0)
+    return 0
 
 
 def _trimesh_load(file: Path, file_type: str) -> tuple[np.ndarray, np.ndarray]:
@@ -251,7 +269,7 @@ def _check_ply(file: Path, source: str) -> bool:
     for _name, count, properties in elements:
         row = 0
         for words in properties:
-            type_name = words[1] if words[:1] == ["list"] and len(words) > 1 else words[0]
+            type_name = words[1] if words[:1] == ["list"] and len(words) > 1 else (words[0] if words else "")
             row += PLY_SCALAR_BYTES.get(type_name, 1)
         needed += max(count, 0) * row
     size = file.stat().st_size

@@ -1,0 +1,283 @@
+"""The docs build step: figures, animations and lesson outputs made from real runs.
+
+Writes into docs/generated/ (gitignored), which the pages link to:
+
+    lessons/NN.txt     what `ploc lesson run N` printed during this build (the pages include it)
+    figures/*.png      views of real traces (viz.views.save_step) and plots of measured numbers
+    figures/*.gif      animations of real traces (viz.animate.animate, what `ploc animate` writes)
+    STAMP              the list of files written; mkdocs refuses to build without it
+
+Every picture is drawn from a trace recorded here by the reference, or from numbers a lesson's
+code measured here, never from stored data; so the site shows what the code does today. Each
+file is written to a temporary name and renamed. Run: .venv/bin/python docs/tools/generate.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import functools
+import io
+import os
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+
+from matplotlib.figure import Figure  # noqa: E402
+
+import lessons  # noqa: E402
+from reference import Config, build, load_scene  # noqa: E402
+from reference.archive import atomic_path  # noqa: E402
+
+DEFAULT_OUT = ROOT / "docs" / "generated"
+
+
+def traced(spec: str, **config):
+    return build(load_scene(spec), Config(**config), impl="vectorized", record=True).trace
+
+
+def save(fig: Figure, path: Path, dpi: int = 110) -> Path:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
+    return path
+
+
+# ---------------------------------------------------------------------------------------------
+# Lesson outputs
+
+@functools.cache
+def lesson_code(number: int):
+    """Each lesson's code.py, loaded once: its printed output and the plots share its measurements."""
+    return lessons.load_code(number)
+
+
+def lesson_outputs(out: Path) -> list[Path]:
+    """What each lesson's main() prints: the same as `ploc lesson run N`."""
+    written = []
+    for lesson in lessons.LESSONS:
+        buffer = io.StringIO()
+        with contextlib.redirect_stdout(buffer):
+            lesson_code(lesson.number).main()
+        path = out / "lessons" / f"{lesson.number:02d}.txt"
+        with atomic_path(path) as tmp:
+            tmp.write_text(buffer.getvalue())
+        written.append(path)
+    written += checker_reports(out)
+    return written
+
+
+def checker_reports(out: Path) -> list[Path]:
+    """What `ploc lesson check N FILE` prints for each deliberately wrong solution."""
+    from lessons.checker import check
+
+    written = []
+    for lesson in lessons.LESSONS:
+        if lesson.exercise is None:
+            continue
+        (wrong,) = sorted((lessons.ROOT / "solutions" / "wrong").glob(f"{lesson.number:02d}_*.py"))
+        report = check(lesson.number, wrong.relative_to(ROOT)).report()
+        path = out / "lessons" / f"check-{lesson.number:02d}-wrong.txt"
+        with atomic_path(path) as tmp:
+            tmp.write_text(report + "\n")
+        written.append(path)
+    return written
+
+
+# ---------------------------------------------------------------------------------------------
+# Views of real traces (the viz package), and the animations
+
+def trace_views(out: Path) -> list[Path]:
+    from viz.animate import animate
+    from viz.steps import Step
+    from viz.views import save_step
+
+    fig_dir = out / "figures"
+    teaching = traced("builtin:teaching", radius=3)
+    teaching_adaptive = traced("builtin:teaching", radius=3, leaves="adaptive")
+    written = []
+    for name, trace, step, views, options in (
+        ("morton-teaching", teaching, Step("sort", None), ("morton",), {}),
+        ("search-teaching", teaching, Step("search", 0), ("search",), {"cluster": 21}),
+        ("neighbours-teaching", teaching, Step("search", 0), ("neighbours",), {}),
+        ("merges-teaching", teaching, Step("merge", 0), ("merges",), {}),
+        ("compaction-teaching", teaching, Step("compaction", 0), ("compaction",), {}),
+        ("collapse-teaching", teaching_adaptive, Step("collapse", None), ("scene", "collapse"), {}),
+    ):
+        path = fig_dir / f"{name}.png"
+        save_step(trace, step, path, views=views, dpi=90, **options)
+        written.append(path)
+    path = fig_dir / "ploc-teaching.gif"
+    animate(teaching, path, views=("scene", "step"), fps=1.5, max_frames=40, dpi=72)
+    written.append(path)
+    path = fig_dir / "ties-copies.gif"
+    animate(traced("builtin:copies:n=12", radius=2, ties="paper"), path, views=("neighbours",), fps=2,
+            max_frames=18, dpi=60)
+    written.append(path)
+    return written
+
+
+# ---------------------------------------------------------------------------------------------
+# Plots of what the lessons measure
+
+def bvh_levels(out: Path) -> Path:
+    """Lesson 1: the PLOC BVH of the teaching scene, its node boxes at the first depths."""
+    from matplotlib.patches import Rectangle
+
+    bvh = build(load_scene("builtin:teaching"), Config(radius=14), impl="vectorized").bvh
+    fig = Figure(figsize=(11, 3.0))
+    axs = fig.subplots(1, 4)
+    level = [0]
+    for depth, ax in enumerate(axs):
+        for v in level:
+            lo, hi = bvh.lo[v], bvh.hi[v]
+            ax.add_patch(Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], fill=False, lw=1.2,
+                                   edgecolor="tab:blue"))
+        for p in range(bvh.node_count):
+            if bvh.left[p] < 0:
+                lo, hi = bvh.lo[p], bvh.hi[p]
+                ax.add_patch(Rectangle((lo[0], lo[1]), hi[0] - lo[0], hi[1] - lo[1], color="0.6", alpha=0.5))
+        ax.set_xlim(bvh.lo[0][0] - 0.02, bvh.hi[0][0] + 0.02)
+        ax.set_ylim(bvh.lo[0][1] - 0.02, bvh.hi[0][1] + 0.02)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"depth {depth}: {len(level)} node{'s' if len(level) > 1 else ''}", fontsize=9)
+        level = [c for v in level for c in (bvh.left[v], bvh.right[v]) if c >= 0]
+    fig.suptitle("PLOC's BVH over builtin:teaching: the node boxes at depths 0-3 (primitives in grey)",
+                 fontsize=10)
+    fig.tight_layout()
+    return save(fig, out / "figures" / "bvh-levels.png")
+
+
+def sah_trees(out: Path) -> Path:
+    """Lesson 1: the SAH cost of the three trees lesson 1's code builds."""
+    code = lesson_code(1)
+    fig = Figure(figsize=(9, 3.0))
+    axs = fig.subplots(1, 2)
+    for ax, spec in zip(axs, ("builtin:teaching", "builtin:city")):
+        trees = code.three_trees(spec)
+        names = list(trees)
+        costs = [code.sah_by_hand(trees[n]) for n in names]
+        ax.barh(range(len(names)), costs, color=["0.6", "tab:blue", "tab:orange"])
+        ax.set_yticks(range(len(names)), names, fontsize=8)
+        ax.set_xscale("log")
+        ax.set_xlabel("SAH cost (log scale; lower is better)", fontsize=8)
+        ax.set_title(spec, fontsize=9)
+        for y, c in enumerate(costs):
+            ax.text(c, y, f" {c:.1f}", va="center", fontsize=8)
+        ax.set_xlim(min(costs) * 0.7, max(costs) * 3)
+    fig.tight_layout()
+    return save(fig, out / "figures" / "sah-trees.png")
+
+
+def merges_per_iteration(out: Path) -> Path:
+    """Lesson 2: how many mutual pairs merge in each iteration, with the full window."""
+    code = lesson_code(2)
+    fig = Figure(figsize=(9, 2.8))
+    axs = fig.subplots(1, 2)
+    for ax, spec in zip(axs, ("builtin:teaching", "builtin:random:n=200")):
+        n = len(load_scene(spec))
+        _, merges = code.ploc_clusters(traced(spec, radius=n - 1))
+        ax.bar(range(len(merges)), merges, color="tab:blue")
+        ax.set_xlabel("iteration", fontsize=8)
+        ax.set_ylabel("merges", fontsize=8)
+        ax.set_title(f"{spec}: {n - 1} merges in {len(merges)} iterations (r = n - 1)", fontsize=9)
+    fig.tight_layout()
+    return save(fig, out / "figures" / "merges-per-iteration.png")
+
+
+def radius_tradeoff(out: Path) -> Path:
+    """Lesson 3: SAH cost and work against the radius, as lesson 3's code measures them."""
+    code = lesson_code(3)
+    fig = Figure(figsize=(10, 3.2))
+    axs = fig.subplots(1, 3)
+    for spec in code.SCENES:
+        rows = code.measure(spec)
+        r = [row["radius"] for row in rows]
+        base = next(row for row in rows if row["radius"] == 14)
+        axs[0].plot(r, [row["sah"] / base["sah"] for row in rows], "o-", label=spec, ms=3)
+        axs[1].plot(r, [row["evaluations"] for row in rows], "o-", label=spec, ms=3)
+        axs[2].plot(r, [row["seconds"] * 1e3 for row in rows], "o-", label=spec, ms=3)
+    for ax, label in zip(axs, ("SAH cost / SAH cost at r = 14", "distance evaluations", "build time (ms)")):
+        ax.set_xscale("log")
+        ax.set_xlabel("search radius r", fontsize=8)
+        ax.set_title(label, fontsize=9)
+        ax.tick_params(labelsize=7)
+    axs[1].set_yscale("log")
+    axs[2].set_yscale("log")
+    axs[0].legend(fontsize=7)
+    fig.suptitle("measured by lesson 3's code during this docs build (vectorized reference, this machine)",
+                 fontsize=9)
+    fig.tight_layout()
+    return save(fig, out / "figures" / "radius-tradeoff.png")
+
+
+def tie_rules(out: Path) -> Path:
+    """Lesson 7: iterations per tie rule on copies of one triangle."""
+    code = lesson_code(7)
+    rows = code.iterations_per_rule()
+    fig = Figure(figsize=(5, 3.0))
+    ax = fig.subplots()
+    n = [row[0] for row in rows]
+    ax.plot(n, [row[1] for row in rows], "o-", label="paper: lowest index wins")
+    ax.plot(n, [row[2] for row in rows], "o-", label="robust: nearer offset, then parity")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log", base=2)
+    ax.set_xlabel("n copies of one triangle", fontsize=8)
+    ax.set_ylabel("PLOC iterations", fontsize=8)
+    ax.legend(fontsize=8)
+    ax.set_title("every distance equal: only the tie rule decides", fontsize=9)
+    fig.tight_layout()
+    return save(fig, out / "figures" / "tie-rules.png")
+
+
+def divergence(out: Path) -> Path:
+    """Lesson 8: the search around the first diverging cluster, reference and planted bug side by side."""
+    from viz.steps import Step
+    from viz.views import draw
+
+    from reference.compare import compare_traces
+
+    code = lesson_code(8)
+    spec, config = "builtin:random:n=300", Config(radius=4)
+    good = build(load_scene(spec), config, impl="sequential", record=True).trace
+    bad = code.buggy_trace(spec, config)
+    d = compare_traces(good, bad)
+    fig = Figure(figsize=(10, 4.6))
+    axs = fig.subplots(1, 2)
+    for ax, trace, label in ((axs[0], good, "reference"), (axs[1], bad, "planted bug")):
+        draw(ax, trace, "search", Step("search", d.iteration), cluster=d.index)
+        ax.set_title(f"{label}: cluster {d.index} picks {int(trace.iteration(d.iteration)['nn'][d.index])}",
+                     fontsize=9)
+    fig.suptitle(str(d), fontsize=9)
+    fig.tight_layout()
+    return save(fig, out / "figures" / "divergence.png")
+
+
+PLOTS = (bvh_levels, sah_trees, merges_per_iteration, radius_tradeoff, tie_rules, divergence)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default docs/generated)")
+    args = p.parse_args(argv)
+    out = Path(args.out).resolve()
+    os.chdir(ROOT)  # file names in the outputs (and the checker's reports) read from the repository root
+    start = time.perf_counter()
+    written = lesson_outputs(out) + trace_views(out) + [plot(out) for plot in PLOTS]
+    with atomic_path(out / "STAMP") as tmp:
+        tmp.write_text("".join(f"{path.relative_to(out)}\n" for path in written))
+    print(f"docs build step: wrote {len(written)} files to {out} in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

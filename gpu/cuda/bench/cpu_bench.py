@@ -1,0 +1,101 @@
+"""The native backend against independent CPU builders, side by side in one run (issue 4, item 6).
+
+    .venv/bin/python gpu/cuda/bench/cpu_bench.py [--scenes bunny dragon_res2] [--rounds 7] [--json PATH]
+
+Builders, all on every core of this machine and all timed from primitives already in memory:
+- native: this repo's PLOC (gpu/cuda, Thrust on OpenMP), radius 14, robust ties, 30-bit codes;
+  the C++ build_full call on the host clock (input check, frame, codes, sort, clustering and, for
+  the collapsed variant, the SAH collapse; no Python);
+- obvhs: the Rust crate obvhs 0.4's PLOC at search distance 14 (rayon), gpu/cuda/bench/obvhs_ploc,
+  timing only its build_with_bvh call, builder and tree reused between builds as its docs advise;
+- Embree: rtcCommitScene at RTC_BUILD_QUALITY_MEDIUM (binned SAH, BVH4/8 with leaves), through
+  reference/embree.py.
+Rounds interleave the builders (native, obvhs, Embree, native, ...) so that a burst of load from
+other processes on a shared machine hits all of them alike; each round takes the median of
+`--repeats` builds and the report takes the median over rounds. Ratios > 1 mean native is faster.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[3]
+sys.path.insert(0, str(REPO))
+
+OBVHS_DIR = Path(__file__).resolve().parent / "obvhs_ploc"
+OBVHS_BIN = OBVHS_DIR / "target" / "release" / "obvhs_ploc"
+
+
+def obvhs_binary() -> Path:
+    if not OBVHS_BIN.exists():
+        subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=OBVHS_DIR, check=True)
+    return OBVHS_BIN
+
+
+def machine() -> dict:
+    model = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                  if line.startswith("model name")), platform.processor())
+    return {"cpu": model, "cores": os.cpu_count(), "load_average": os.getloadavg(), "date": time.strftime("%Y-%m-%d")}
+
+
+def main() -> None:
+    from gpu.cuda import native
+    from reference import embree
+    from reference.scenes import shared_scenes_dir
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", nargs="+", default=["bunny", "dragon_res2"])
+    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+
+    module = native.native_module()
+    binary = obvhs_binary()
+    folder = shared_scenes_dir()
+    report = {"machine_before": machine(), "scenes": {}}
+    for name in args.scenes:
+        path = folder / f"{name}.npy"
+        triangles = np.load(path)
+        boxes = np.ascontiguousarray(np.stack([triangles.min(1), triangles.max(1)], 1) + np.float32(0))
+        times = {"native": [], "native_adaptive": [], "obvhs": [], "embree_medium": []}
+        module.bench(boxes, 14, "robust", 1, 30, 3.0, 2.0, 1)  # warm-up (threads, page faults)
+        for _ in range(args.rounds):
+            times["native"].append(statistics.median(
+                module.bench(boxes, 14, "robust", 1, 30, 3.0, 2.0, args.repeats)["milliseconds"]))
+            run = subprocess.run([str(binary), str(path), str(args.repeats)], capture_output=True, text=True, check=True)
+            times["obvhs"].append(statistics.median(float(line.split()[1]) for line in run.stdout.split("\n") if line))
+            times["embree_medium"].append(statistics.median(
+                embree.build_seconds(triangles, "medium") * 1e3 for _ in range(args.repeats)))
+            times["native_adaptive"].append(statistics.median(
+                module.bench(boxes, 14, "robust", 0, 30, 3.0, 2.0, args.repeats)["milliseconds"]))
+        median = {k: statistics.median(v) for k, v in times.items()}
+        report["scenes"][name] = {
+            "triangles": len(triangles), "median_ms": median, "rounds_ms": times,
+            "obvhs_over_native": median["obvhs"] / median["native"],
+            "embree_over_native": median["embree_medium"] / median["native"],
+            "embree_over_native_adaptive": median["embree_medium"] / median["native_adaptive"],
+        }
+        s = report["scenes"][name]
+        print(f"{name} ({len(triangles)} triangles): native {median['native']:.2f} ms, native+collapse "
+              f"{median['native_adaptive']:.2f} ms, obvhs {median['obvhs']:.2f} ms, Embree medium "
+              f"{median['embree_medium']:.2f} ms -> obvhs/native {s['obvhs_over_native']:.2f}x, "
+              f"Embree/native {s['embree_over_native']:.2f}x (vs collapsed {s['embree_over_native_adaptive']:.2f}x)",
+              flush=True)
+    report["machine_after"] = machine()
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

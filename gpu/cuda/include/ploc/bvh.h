@@ -1,0 +1,59 @@
+// What a build returns: the canonical BVH of reference/bvh.py, the binary tree it came from, and
+// (in debug mode) the trace of docs/trace-format.md, array for array.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "arrays.h"
+#include "morton.h"
+
+namespace ploc {
+
+// The canonical layout: root 0, children after parents, leaves own prims[first : first + count].
+struct Bvh {
+  HostArray<float> lo, hi;  // (M, 3) node boxes in input coordinates
+  HostArray<int32_t> left, right;  // children, -1 for a leaf
+  HostArray<int32_t> first, count;  // a leaf's primitive range; -1 / 0 for interior nodes
+  HostArray<int32_t> prims;  // (N,) primitive indices
+  size_t node_count() const { return left.size(); }
+};
+
+// PLOC's binary tree (M = 2N - 1): interior nodes 0 .. N-2, the leaf of the i-th sorted
+// primitive at N-1+i; `order` is the sort (primitive index of each leaf).
+struct BinaryTree {
+  HostArray<float> lo, hi;
+  HostArray<int32_t> left, right;
+  HostArray<int32_t> order;
+};
+
+// The recorded run (debug mode only); field names follow the trace format.
+struct Trace {
+  int32_t frame_exponent = 0;
+  MortonFrame frame{};
+  HostArray<uint64_t> codes;  // input order
+  std::vector<int64_t> offsets{0};  // iteration k owns [offsets[k], offsets[k+1])
+  std::vector<int32_t> clusters, nn, new_node, next_position;
+  std::vector<float> distance;
+  // collapse/* (only when the config collapses)
+  HostArray<int32_t> primitives, new_id;
+  HostArray<float> area, cost_leaf, cost_interior, cost;
+  HostArray<uint8_t> collapsible, state;
+};
+
+struct Timings {  // milliseconds per stage (host clock; device events in the CUDA backend)
+  double morton = 0, sort = 0, clustering = 0, collapse = 0, download = 0, total = 0;
+};
+
+struct BuildOutput {
+  BinaryTree binary;
+  Bvh bvh;  // the collapsed tree; empty (node_count 0) when the config does not collapse
+  bool collapsed = false;
+  int32_t iterations = 0;
+  int32_t frame_exponent = 0;
+  Timings timings;
+  size_t peak_device_bytes = 0;  // high-water mark of the build's working memory (device memory on CUDA)
+  std::vector<int32_t> batch_begin;  // iteration t created the node ids [batch_begin[t+1], batch_begin[t])
+};
+
+}  // namespace ploc

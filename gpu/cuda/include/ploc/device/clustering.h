@@ -1,0 +1,152 @@
+// Step 4, the PLOC iterations: nearest neighbours, mutual merges, compaction, until one cluster
+// remains (Meister and Bittner 2018, Algorithm 1; sequential.build_sequential's loop).
+//
+// The leaf of the i-th sorted primitive is node N-1+i; the first cluster array holds those
+// leaves with their boxes (block/window.h: distances scale them into the normalised frame). Every iteration's
+// merges take the ids just below the previous iteration's (merge.h), so iteration t creates the
+// id range [b(t+1), b(t)) that the collapse later walks as one batch.
+//
+// Native: the host drives the loop and knows every count. CUDA: device/iterate_cuda.cuh keeps
+// the count on the device and the host only looks every few iterations.
+#pragma once
+
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
+#include <thrust/for_each.h>
+#include <thrust/iterator/counting_iterator.h>
+
+#include "../api.h"
+#include "../block/window.h"
+#include "context.h"
+#include "merge.h"
+#include "nearest_neighbour.h"
+
+namespace ploc {
+
+// Leaves N-1+i and the first cluster array, from the sorted order.
+struct InitLeaves {
+  const float* boxes;
+  const int32_t* order;
+  int32_t n;
+  NodeArrays nodes;
+  Cluster* clusters;
+  PLOC_HD void operator()(int64_t index) const {
+    const int32_t i = static_cast<int32_t>(index), p = order[i], v = n - 1 + i;
+    const float* b = boxes + 6 * static_cast<int64_t>(p);
+    for (int k = 0; k < 3; ++k) {
+      nodes.lo[3 * v + k] = b[k];
+      nodes.hi[3 * v + k] = b[3 + k];
+    }
+    nodes.left[v] = -1;
+    nodes.right[v] = -1;
+    Cluster c;
+    for (int k = 0; k < 3; ++k) {
+      c.lo[k] = b[k];
+      c.hi[k] = b[3 + k];
+    }
+    c.id = v;
+    c.unused = 0;
+    clusters[i] = c;
+  }
+};
+
+struct ClusteringResult {
+  int32_t iterations = 0;
+  std::vector<int32_t> batch_begin;  // b(0) = N - 1, ..., b(K) = 0
+};
+
+#if !PLOC_CUDA
+constexpr int32_t kMergeTile = 2048;
+
+struct CountTile {
+  const int32_t* nn;
+  int32_t count;
+  uint64_t* sums;
+  void operator()(int32_t t) const {
+    uint64_t s = 0;
+    const int32_t end = std::min(count, (t + 1) * kMergeTile);
+    for (int32_t i = t * kMergeTile; i < end; ++i) s += merge_flags(i, nn);
+    sums[t] = s;
+  }
+};
+
+struct MergeTile {
+  const int32_t* nn;
+  int32_t count, merges, next_free;
+  const uint64_t* offsets;
+  const Cluster* cur;
+  Cluster* next;
+  NodeArrays nodes;
+  int32_t *new_node, *next_position;
+  void operator()(int32_t t) const {
+    uint64_t prefix = offsets[t];
+    const int32_t end = std::min(count, (t + 1) * kMergeTile);
+    for (int32_t i = t * kMergeTile; i < end; ++i) {
+      const uint64_t flags = merge_flags(i, nn);
+      merge_and_compact(i, prefix, flags, merges, next_free, nn, cur, next, nodes, new_node, next_position);
+      prefix += flags;
+    }
+  }
+};
+
+inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, const int32_t* order, float s,
+                                const Config& config, const Policy& policy, const NodeArrays& nodes, Trace* trace,
+                                const Progress& progress) {
+  ClusteringResult result;
+  result.batch_begin.push_back(n - 1);
+  DeviceArray<Cluster> side_a(n, ctx, "clusters"), side_b(n, ctx, "clusters");
+  Cluster *cur = side_a.data(), *next = side_b.data();
+  for_each_index(ctx, 0, n, InitLeaves{boxes, order, n, nodes, cur});
+  DeviceArray<int32_t> nn(n, ctx, "nearest neighbours");
+  std::vector<uint64_t> sums;
+  int32_t count = n, next_free = n - 1;
+  while (count > 1) {
+    // Debug mode writes the iteration's arrays straight into the trace's storage.
+    float* distance = nullptr;
+    int32_t *new_node = nullptr, *next_position = nullptr, *neighbours = nn.data();
+    if (trace) {
+      const size_t at = trace->clusters.size();
+      for (int32_t i = 0; i < count; ++i) trace->clusters.push_back(cur[i].id);
+      trace->nn.resize(at + count);
+      trace->distance.resize(at + count);
+      trace->new_node.resize(at + count);
+      trace->next_position.resize(at + count);
+      distance = trace->distance.data() + at;
+      new_node = trace->new_node.data() + at;
+      next_position = trace->next_position.data() + at;
+      neighbours = trace->nn.data() + at;
+    }
+    nearest_neighbours(ctx, cur, s, count, config.radius_at(result.iterations), config.ties, policy, neighbours,
+                       distance);
+
+    const int32_t tiles = (count + kMergeTile - 1) / kMergeTile;
+    sums.resize(static_cast<size_t>(tiles));
+    for_each_index(ctx, 0, tiles, CountTile{neighbours, count, sums.data()}, 1, count);
+    uint64_t total = 0;
+    for (auto& v : sums) {
+      const uint64_t x = v;
+      v = total;
+      total += x;
+    }
+    const int32_t merges = static_cast<int32_t>(total >> 32), kept = static_cast<int32_t>(total & kKeptMask);
+    if (merges < 1) throw DeviceError("internal error: an iteration found no mutual pair");
+    for_each_index(ctx, 0, tiles,
+                   MergeTile{neighbours, count, merges, next_free, sums.data(), cur, next, nodes, new_node,
+                             next_position},
+                   1, count);
+    if (trace) trace->offsets.push_back(static_cast<int64_t>(trace->clusters.size()));
+    next_free -= merges;
+    count = kept;
+    std::swap(cur, next);
+    result.batch_begin.push_back(next_free);
+    ++result.iterations;
+    if (progress) progress(count);
+  }
+  if (next_free != 0) throw DeviceError("internal error: node ids not used up");
+  return result;
+}
+#endif
+
+}  // namespace ploc

@@ -1,0 +1,35 @@
+// The backend seam: the one place that says whether this translation unit is the CUDA backend or
+// the native (Thrust OpenMP) backend. Everything else is written once against these names.
+//
+//   PLOC_CUDA   1 when nvcc compiles the CUDA backend, 0 for the native CPU build
+//   PLOC_HD     marks functions both backends run per element (host and device in CUDA)
+//   exec(ctx)   the Thrust execution policy of the backend: thrust::omp::par (CPU threads) or
+//               thrust::cuda::par_nosync on the build's stream (no implicit synchronisation)
+//
+// CUDA-only code (kernels with shared memory, warp ballots, CUB device calls, the device-side
+// iteration loop) sits behind `#if PLOC_CUDA` and never duplicates the per-element logic.
+#pragma once
+
+#if defined(__CUDACC__)
+#define PLOC_CUDA 1
+#else
+#define PLOC_CUDA 0
+#endif
+
+#if PLOC_CUDA
+#define PLOC_HD __host__ __device__ __forceinline__
+#define PLOC_DEVICE __device__ __forceinline__
+#else
+#define PLOC_HD inline
+#endif
+
+#include <cstddef>
+#include <cstdint>
+
+namespace ploc {
+#if PLOC_CUDA
+constexpr const char* kBackend = "cuda";
+#else
+constexpr const char* kBackend = "native";
+#endif
+}  // namespace ploc

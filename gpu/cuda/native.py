@@ -1,0 +1,224 @@
+"""Python face of the CCCL build: the `native` and `cuda` executions, and ray traversal.
+
+The C++ pipeline (gpu/cuda/src, include/ploc) is compiled into two nanobind modules by
+`make test` (gpu/cuda/build.mk): `_ploc_native` (Thrust on OpenMP, any CPU) and `_ploc_cuda`
+(nvcc, needs an NVIDIA GPU at run time). This wrapper
+- rejects bad input before any kernel runs, with the reference's messages
+  (`reference.scenes.check_primitives`, `Config`'s own validation), and config fields the C++
+  build does not implement with a ConfigError that names them;
+- returns `reference.result.BuildOutput`, and in debug mode (`record` given) fills the
+  `TraceRecorder` exactly as reference/sequential.py does, from the arrays the C++ build kept;
+  the fast mode records nothing and pays nothing for recording;
+- exposes `trace_rays`, the closest-hit traversal of a canonical BVH in either backend.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.machinery
+import importlib.util
+import os
+from pathlib import Path
+
+import numpy as np
+
+from reference.bvh import Bvh
+from reference.config import Config
+from reference.errors import ConfigError
+from reference.morton import MortonFrame
+from reference.result import BuildOutput, binary_bvh
+from reference.trace import COLLAPSE_FIELDS
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+# Where gpu/cuda/build.mk puts the modules; PLOC_CUDA_MODULES overrides it.
+MODULE_DIR = Path(os.environ.get("PLOC_CUDA_MODULES", REPO_ROOT / "build" / "ploc-cuda" / "modules"))
+# The Config fields the C++ build implements; any other field must keep its default.
+SUPPORTED_FIELDS = ("radius", "ties", "leaves", "morton_bits", "c_t", "c_i", "radius_schedule", "morton_extended",
+                    "morton_axes")
+
+_modules: dict[str, object] = {}
+
+# libgomp's idle worker threads spin for a while after each parallel region before they sleep. On
+# a machine shared with other work (CI, a renderer's other threads) that spinning takes the CPU
+# the build's own threads need: a 2-core machine under load measured native builds 5-10x slower
+# with the default spin. A short spin keeps the wake-up cheap; the user's own setting wins.
+# (libgomp reads it once, when it is loaded, which is when _ploc_native is first imported.)
+if "OMP_WAIT_POLICY" not in os.environ:
+    os.environ.setdefault("GOMP_SPINCOUNT", "1000")
+
+
+class ModuleMissing(ImportError):
+    pass
+
+
+def _load(name: str):
+    if name in _modules:
+        return _modules[name]
+    suffixes = importlib.machinery.EXTENSION_SUFFIXES
+    candidates = [MODULE_DIR / f"{name}{suffix}" for suffix in suffixes]
+    path = next((p for p in candidates if p.exists()), None)
+    if path is None:
+        raise ModuleMissing(f"{name} not found in {MODULE_DIR}")
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    _modules[name] = module
+    return module
+
+
+def unavailable() -> str | None:
+    """None when the native backend can run here, else why not (the registry's probe)."""
+    try:
+        _load("_ploc_native")
+    except ImportError as error:
+        return f"native module not built: run make test ({error})"
+    return None
+
+
+def cuda_unavailable() -> str | None:
+    """None when the CUDA backend can run here; "no CUDA device: ..." on a machine without one."""
+    try:
+        module = _load("_ploc_cuda")
+    except ImportError as error:
+        return f"CUDA module not built: run make test ({error})"
+    reason = module.unavailable_reason()
+    return reason or None
+
+
+def native_module():
+    return _load("_ploc_native")
+
+
+def cuda_module():
+    reason = cuda_unavailable()
+    if reason:
+        raise ConfigError(f"execution cuda is not available here: {reason}")
+    return _load("_ploc_cuda")
+
+
+def check_config(config: Config, execution: str) -> None:
+    """ConfigError naming every Config field this build does not implement that is not at its default."""
+    unsupported = []
+    for f in dataclasses.fields(config):
+        if f.name in SUPPORTED_FIELDS:
+            continue
+        default = f.default if f.default is not dataclasses.MISSING else (
+            f.default_factory() if f.default_factory is not dataclasses.MISSING else dataclasses.MISSING)
+        if default is dataclasses.MISSING or getattr(config, f.name) != default:
+            unsupported.append(f"{f.name}={getattr(config, f.name)!r}")
+    if unsupported:
+        raise ConfigError(f"the {execution} execution does not implement {', '.join(unsupported)} "
+                          f"(it supports {', '.join(SUPPORTED_FIELDS)}); use the sequential or vectorized execution")
+
+
+def grow_warmup(config: Config) -> int:
+    """The C++ encoding of `radius_schedule`: 0 "fixed", else the warm-up iterations of "grow"."""
+    schedule = getattr(config, "radius_schedule", "fixed")
+    if schedule == "fixed":
+        return 0
+    if schedule == "grow":
+        from reference.config import GROW_WARMUP
+
+        return GROW_WARMUP
+    raise ConfigError(f"radius_schedule {schedule!r} is not implemented by the C++ build")
+
+
+def max_leaf_size(config: Config) -> int:
+    """The C++ encoding of `leaves`: 1 binary, 0 adaptive, k >= 2 a fixed cap."""
+    return 0 if config.leaves == "adaptive" else int(config.leaves)
+
+
+def _as_boxes(primitives) -> np.ndarray:
+    from reference.build import primitive_boxes
+    from reference.scenes import check_primitives
+
+    return np.ascontiguousarray(primitive_boxes(check_primitives(primitives, "input array")))
+
+
+def _run(module, execution: str, boxes, config: Config, record, progress, search_tile: int = 256,
+         window_search: bool = True, memory_limit: int = 0) -> BuildOutput:
+    if not isinstance(config, Config):
+        raise ConfigError(f"config must be a reference.config.Config, got {type(config).__name__}")
+    check_config(config, execution)
+    boxes = _as_boxes(boxes)
+    out = module.build(boxes, config.radius, config.ties, max_leaf_size(config), config.morton_bits,
+                       float(config.c_t), float(config.c_i), record=record is not None, progress=progress,
+                       search_tile=search_tile, window_search=window_search, memory_limit=memory_limit,
+                       grow_warmup=grow_warmup(config), morton_extended=bool(config.morton_extended),
+                       morton_axes=str(config.morton_axes))
+    binary = binary_bvh(out["binary_lo"], out["binary_hi"], out["binary_left"], out["binary_right"], out["order"])
+    if config.collapses:
+        bvh = Bvh(lo=out["lo"], hi=out["hi"], left=out["left"], right=out["right"], first=out["first"],
+                  count=out["count"], prims=out["prims"])
+    else:
+        bvh = binary
+    if record is not None:
+        _fill_trace(record, out, binary, config)
+    extra = {"timings_ms": out["timings_ms"], "peak_device_bytes": out["peak_device_bytes"]}
+    return BuildOutput(bvh=bvh, binary=binary, iterations=out["iterations"], frame_exponent=out["frame_exponent"],
+                       extra=extra)
+
+
+def _fill_trace(record, out: dict, binary: Bvh, config: Config) -> None:
+    """The recorder calls of sequential.build_sequential, in its order, from the C++ arrays."""
+    t = out["trace"]
+    frame = MortonFrame(lo=t["frame_lo"], hi=t["frame_hi"], scale=t["frame_scale"])
+    record.morton(int(t["frame_exponent"]), frame, t["codes"], out["order"])
+    offsets = t["offsets"]
+    for k in range(len(offsets) - 1):
+        a, b = int(offsets[k]), int(offsets[k + 1])
+        record.iteration(t["clusters"][a:b], t["nn"][a:b], t["distance"][a:b], t["new_node"][a:b],
+                         t["next_position"][a:b])
+    record.nodes(binary.lo, binary.hi, binary.left, binary.right)
+    if config.collapses:
+        record.collapse(**{name: t[name] for name in COLLAPSE_FIELDS})
+
+
+def build_native(boxes, config: Config, record=None, progress=None, *, search_tile: int = 256,
+                 window_search: bool = True, memory_limit: int = 0) -> BuildOutput:
+    """The registered `native` execution: (N, 2, 3) boxes (or (N, 3, 3) triangles) -> BuildOutput.
+
+    `search_tile` and `window_search` are the C++ Policy (speed only: no value changes a bit of
+    the result, which the tests check); `memory_limit` (bytes, 0 = none) makes allocations past it
+    fail as an exhausted device would (MemoryError), for testing that path."""
+    return _run(native_module(), "native", boxes, config, record, progress, search_tile, window_search, memory_limit)
+
+
+def build_cuda(boxes, config: Config, record=None, progress=None, *, search_tile: int = 256,
+               window_search: bool = True, memory_limit: int = 0) -> BuildOutput:
+    """The registered `cuda` execution (needs an NVIDIA GPU); same contract as build_native."""
+    return _run(cuda_module(), "cuda", boxes, config, record, progress, search_tile, window_search, memory_limit)
+
+
+def trace_rays(bvh: Bvh, triangles, origins, directions, t_max: float = float("inf"), backend: str = "native") -> dict:
+    """Closest hits of rays against a canonical BVH over `triangles` (the primitives it was built on).
+
+    triangles (N, 3, 3), origins and directions (R, 3), float32. Returns t (R,) float32 (inf on a
+    miss), prim (R,) int32 (-1 on a miss), node_visits (R,) int32 (nodes entered, the root
+    included) and prim_tests (R,) int32 (triangles tested). The ray/triangle test is watertight
+    (Woop, Benthin and Wald 2013); hits count for 0 <= t < t_max."""
+    module = native_module() if backend == "native" else cuda_module() if backend == "cuda" else None
+    if module is None:
+        raise ConfigError(f"backend must be native or cuda, got {backend!r}")
+    triangles = _float_rows(triangles, "triangles", (3, 3))
+    origins = _float_rows(origins, "origins", (3,))
+    directions = _float_rows(directions, "directions", (3,))
+    if origins.shape != directions.shape:
+        raise ValueError(f"origins {origins.shape} and directions {directions.shape} differ in shape")
+    if bvh.primitive_count != len(triangles):
+        raise ValueError(f"the BVH holds {bvh.primitive_count} primitives but {len(triangles)} triangles were given")
+    zero = np.flatnonzero(~np.any(directions != 0, axis=1))
+    if zero.size:
+        raise ValueError(f"directions: ray {int(zero[0])} has a zero direction")
+    return module.trace_rays(bvh.lo, bvh.hi, bvh.left, bvh.right, bvh.first, bvh.count, bvh.prims, triangles,
+                             origins, directions, float(t_max))
+
+
+def _float_rows(a, name: str, tail: tuple) -> np.ndarray:
+    a = np.ascontiguousarray(a, dtype=np.float32)
+    if a.ndim != 1 + len(tail) or a.shape[1:] != tail:
+        raise ValueError(f"{name}: shape {a.shape}, expected (N, {', '.join(map(str, tail))})")
+    bad = np.flatnonzero(~np.isfinite(a.reshape(len(a), -1)).all(axis=1))
+    if bad.size:
+        raise ValueError(f"{name}: row {int(bad[0])} is not finite")
+    return a

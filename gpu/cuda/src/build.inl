@@ -1,0 +1,251 @@
+// The PLOC pipeline, written once and compiled twice: by g++ with Thrust's OpenMP system into the
+// native backend (build_native.cpp), and by nvcc into the CUDA backend (build_cuda.cu). The
+// steps are the reference's (reference/sequential.py); each lives in include/ploc/device/.
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <string>
+
+#include <thrust/iterator/counting_iterator.h>
+#include <thrust/reduce.h>
+#include <thrust/transform_reduce.h>
+
+#include "ploc/api.h"
+#include "ploc/device/clustering.h"
+#include "ploc/device/collapse.h"
+#include "ploc/device/context.h"
+#include "ploc/device/morton_codes.h"
+#if PLOC_CUDA
+#include "ploc/device/iterate_cuda.cuh"
+#endif
+
+namespace ploc {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+// One pass over the input: the first primitive reference/scenes/validate.py would reject (or n),
+// and the largest coordinate magnitude (the normalised frame's E).
+struct InputSummary {
+  int64_t first_bad;
+  float largest;
+};
+struct SummariseBox {
+  const float* boxes;
+  int64_t n;
+  PLOC_HD InputSummary operator()(int64_t i) const {
+    const float* b = boxes + 6 * i;
+    float largest = 0.0f;
+    bool bad = false;
+    for (int k = 0; k < 6; ++k) {
+      bad = bad || !isfinite(b[k]) || (b[k] == 0.0f && signbit(b[k]));
+      const float a = fabsf(b[k]);
+      largest = a > largest ? a : largest;
+    }
+    for (int k = 0; k < 3; ++k) bad = bad || b[k] > b[3 + k];
+    return InputSummary{bad ? i : n, largest};
+  }
+};
+struct CombineSummaries {
+  PLOC_HD InputSummary operator()(const InputSummary& a, const InputSummary& b) const {
+    return InputSummary{a.first_bad < b.first_bad ? a.first_bad : b.first_bad,
+                        a.largest > b.largest ? a.largest : b.largest};
+  }
+};
+
+std::string describe_bad_primitive(const float* b, int64_t i) {
+  static const char* axes = "xyz";
+  std::ostringstream m;
+  m << "primitive " << i << ", ";
+  for (int k = 0; k < 6; ++k)
+    if (!std::isfinite(b[k])) {
+      m << (k < 3 ? "lo" : "hi") << ", " << axes[k % 3] << " is " << b[k];
+      return m.str();
+    }
+  for (int k = 0; k < 6; ++k)
+    if (b[k] == 0.0f && std::signbit(b[k])) {
+      m << (k < 3 ? "lo" : "hi") << "." << axes[k % 3] << " is -0.0 (canonical boxes have no negative zeros)";
+      return m.str();
+    }
+  for (int k = 0; k < 3; ++k)
+    if (b[k] > b[3 + k]) {
+      m << "lo." << axes[k] << " = " << b[k] << " > hi." << axes[k] << " = " << b[3 + k];
+      return m.str();
+    }
+  return m.str();
+}
+
+Context& context() {
+#if PLOC_CUDA
+  // One stream and pool user per host thread; created on first use, so a machine without a
+  // device fails here with a DeviceError that says so.
+  static thread_local std::unique_ptr<Context> ctx;
+  if (!ctx) ctx = std::make_unique<Context>();
+  return *ctx;
+#else
+  static thread_local Context ctx;
+  return ctx;
+#endif
+}
+
+struct DeviceBuild {
+  BinaryTree binary;
+  Bvh bvh;
+  int32_t iterations = 0, frame_exponent = 0;
+  Timings timings;
+};
+
+// The whole build from boxes already in the backend's memory; the trees end on the host unless
+// `keep_on_device`, which the benchmark uses to time the device work alone.
+void run(Context& ctx, const float* boxes, int32_t n, float largest, const Config& config, const Policy& policy,
+         Trace* trace, const Progress& progress, BuildOutput* out, bool download_trees = true) {
+  const int32_t m = 2 * n - 1;
+  auto stage = [&](const char* what) {
+    if (policy.stage_timings) ctx.synchronize(what);
+    return Clock::now();
+  };
+  auto t0 = Clock::now();
+  const int32_t exponent = frame_exponent(largest);
+  const float s = frame_scale(exponent);
+  const MortonFrame frame = morton_frame_of(ctx, boxes, n, s, config);
+  DeviceArray<uint64_t> codes(n, ctx, "Morton codes");
+  morton_codes(ctx, boxes, n, s, frame, codes.data());
+  if (trace) {
+    trace->frame_exponent = exponent;
+    trace->frame = frame;
+    trace->codes = HostArray<uint64_t>(n);
+    download(ctx, trace->codes.data(), codes.data(), n);
+  }
+  DeviceArray<int32_t> order(n, ctx, "sorted primitive order");
+  auto t1 = stage("computing Morton codes");
+  sort_by_code(ctx, codes.data(), order.data(), n, config.morton_bits);
+  codes = DeviceArray<uint64_t>();
+  auto t2 = stage("sorting by Morton code");
+
+  DeviceArray<float> lo(3 * static_cast<int64_t>(m), ctx, "node boxes"), hi(3 * static_cast<int64_t>(m), ctx, "node boxes");
+  DeviceArray<int32_t> left(m, ctx, "node children"), right(m, ctx, "node children");
+  const NodeArrays nodes{lo.data(), hi.data(), left.data(), right.data()};
+  const ClusteringResult clustering = cluster(ctx, n, boxes, order.data(), s, config, policy, nodes, trace, progress);
+  auto t3 = stage("clustering");
+  if (config.collapses()) {
+    collapse(ctx, n, nodes, order.data(), s, config, clustering.batch_begin, download_trees ? &out->bvh : nullptr,
+             trace);
+    out->collapsed = true;
+  }
+  auto t4 = stage("collapsing");
+  if (download_trees) {
+    out->binary.lo = lo.to_host();
+    out->binary.hi = hi.to_host();
+    out->binary.left = left.to_host();
+    out->binary.right = right.to_host();
+    out->binary.order = order.to_host();
+  } else {
+    ctx.synchronize("building");
+  }
+  out->iterations = clustering.iterations;
+  out->batch_begin = clustering.batch_begin;
+  out->frame_exponent = exponent;
+  auto t5 = Clock::now();
+  out->timings.morton = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  out->timings.sort = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  out->timings.clustering = std::chrono::duration<double, std::milli>(t3 - t2).count();
+  out->timings.collapse = std::chrono::duration<double, std::milli>(t4 - t3).count();
+  out->timings.download = std::chrono::duration<double, std::milli>(t5 - t4).count();
+}
+
+// Rejects bad input before any build pass runs; returns the largest coordinate magnitude.
+float check_input(Context& ctx, const float* device_boxes, const float* host_boxes, size_t n) {
+  if (n == 0) throw std::invalid_argument("no primitives (shape (0, 2, 3))");
+  if (n >= (size_t(1) << 30)) throw std::invalid_argument("at most 2^30 - 1 primitives (node ids are int32)");
+  const int64_t count = static_cast<int64_t>(n);
+  const InputSummary summary = thrust::transform_reduce(
+      ctx.exec(), thrust::counting_iterator<int64_t>(0), thrust::counting_iterator<int64_t>(count),
+      SummariseBox{device_boxes, count}, InputSummary{count, 0.0f}, CombineSummaries{});
+  if (summary.first_bad < count)
+    throw std::invalid_argument(describe_bad_primitive(host_boxes + 6 * summary.first_bad, summary.first_bad));
+  return summary.largest;
+}
+
+// The input in the backend's memory: a device copy on CUDA, the caller's array itself natively.
+struct Input {
+  const float* boxes;
+#if PLOC_CUDA
+  DeviceArray<float> copy;
+  Input(Context& ctx, const float* host, size_t n) : copy(6 * n, ctx, "input boxes") {
+    upload(ctx, copy.data(), host, 6 * n);
+    boxes = copy.data();
+  }
+#else
+  Input(Context&, const float* host, size_t) : boxes(host) {}
+#endif
+};
+
+int32_t clamped_radius(const Config& config, size_t n) {
+  return static_cast<int32_t>(std::min<int64_t>(config.radius, std::max<int64_t>(1, int64_t(n) - 1)));
+}
+
+}  // namespace
+
+BuildOutput build_full(const float* boxes, size_t n, const Config& config, const Policy& policy, Trace* trace,
+                       const Progress& progress) {
+  check(config);
+  auto start = Clock::now();
+  Context& ctx = context();
+  const size_t peak_before = ctx.peak_bytes;
+  ctx.peak_bytes = ctx.live_bytes;
+  struct Limit {  // the policy's cap for this build only, lifted on every exit path
+    Context& ctx;
+    ~Limit() { ctx.limit_bytes = 0; }
+  } limit{ctx};
+  ctx.limit_bytes = policy.memory_limit_bytes;
+  ctx.parallel_threshold = policy.parallel_threshold;
+  BuildOutput out;
+  {
+    if (n == 0) throw std::invalid_argument("no primitives (shape (0, 2, 3))");
+    Input input(ctx, boxes, n);
+    const float largest = check_input(ctx, input.boxes, boxes, n);
+    Config run_config = config;
+    run_config.radius = clamped_radius(config, n);
+    run(ctx, input.boxes, static_cast<int32_t>(n), largest, run_config, policy, trace, progress, &out);
+  }
+  out.peak_device_bytes = ctx.peak_bytes;
+  ctx.peak_bytes = std::max(peak_before, ctx.peak_bytes);
+  out.timings.total = ms_since(start);
+  return out;
+}
+
+Bvh canonical(const BinaryTree& binary) {
+  const size_t m = binary.left.size(), n = binary.order.size();
+  Bvh b;
+  b.lo = HostArray<float>(3 * m);
+  b.hi = HostArray<float>(3 * m);
+  b.left = HostArray<int32_t>(m);
+  b.right = HostArray<int32_t>(m);
+  b.first = HostArray<int32_t>(m);
+  b.count = HostArray<int32_t>(m);
+  b.prims = HostArray<int32_t>(n);
+  std::memcpy(b.lo.data(), binary.lo.data(), 3 * m * sizeof(float));
+  std::memcpy(b.hi.data(), binary.hi.data(), 3 * m * sizeof(float));
+  std::memcpy(b.left.data(), binary.left.data(), m * sizeof(int32_t));
+  std::memcpy(b.right.data(), binary.right.data(), m * sizeof(int32_t));
+  std::memcpy(b.prims.data(), binary.order.data(), n * sizeof(int32_t));
+  for (size_t v = 0; v < m; ++v) {
+    const bool leaf = v + 1 >= n;  // leaves are N-1 .. 2N-2
+    b.first[v] = leaf ? static_cast<int32_t>(v - (n - 1)) : -1;
+    b.count[v] = leaf ? 1 : 0;
+  }
+  return b;
+}
+
+Bvh build(const float* boxes, size_t n, const Config& config) {
+  BuildOutput out = build_full(boxes, n, config);
+  return out.collapsed ? std::move(out.bvh) : canonical(out.binary);
+}
+
+const char* backend_name() { return kBackend; }
+
+size_t working_memory_bytes() { return context().live_bytes; }
+
+}  // namespace ploc

@@ -1,0 +1,28 @@
+// The native backend: the one PLOC source (build.inl) compiled by the host compiler with Thrust's
+// OpenMP device system. Runs on any CPU; the shared tests compare it with the reference.
+#include "build.inl"
+#include "trace_rays.inl"
+
+namespace ploc {
+
+std::string unavailable_reason() { return ""; }
+
+// Host clock around whole builds (input copy and checks included, as a caller would pay them).
+BenchResult bench(const float* boxes, size_t n, const Config& config, int repeats, const Policy& policy) {
+  BenchResult result;
+  Policy quiet = policy;
+  quiet.stage_timings = false;
+  for (int k = 0; k < repeats; ++k) {
+    BuildOutput out = build_full(boxes, n, config, quiet);
+    result.milliseconds.push_back(out.timings.total);
+    result.peak_device_bytes = out.peak_device_bytes;
+    result.iterations = out.iterations;
+    result.batch_begin = out.batch_begin;
+  }
+  return result;
+}
+
+std::string device_description() { return "CPU (Thrust OpenMP backend)"; }
+double device_bandwidth_gbs() { return 0.0; }
+
+}  // namespace ploc

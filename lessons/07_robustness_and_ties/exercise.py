@@ -1,0 +1,18 @@
+"""Exercise of lesson 7: the tie rules.
+
+Write `tie_key(i, j, ties)`: what decides between candidates j of cluster i at equal distance;
+the smaller key wins (compare tuples). Two rules:
+
+    "paper"   the lowest slot index wins (the original code's rule)
+    "robust"  the nearer offset |j - i| wins; at equal offsets, an even i prefers j = i + 1 and an
+              odd i prefers j = i - 1
+
+Copy this file, fill in the body, then check it inside the reference pipeline:
+
+    cp lessons/07_robustness_and_ties/exercise.py my_ties.py
+    ploc lesson check 7 my_ties.py
+"""
+
+
+def tie_key(i: int, j: int, ties: str) -> tuple:
+    raise NotImplementedError("return a tuple: smaller wins")

@@ -1,0 +1,128 @@
+"""`ploc bench`: run time against error for PLOC, its baselines and Embree (reference/bench/).
+
+    ploc bench                      every built-in triangle scene of the default set and every shared scene
+    ploc bench --quick              a smoke run: one or two small scenes, two radii, one repeat
+    ploc bench teapot.npy --radii 4,14,50 --repeats 5 --out out/bench
+
+Prints a table per scene, writes bench.json and the plots into --out, and exits 1 if any tree is
+invalid, differs from the reference where it must not, or disagrees with Embree on any ray.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from rich.console import Console
+
+from ..errors import ConfigError
+
+DEFAULT_BUILTINS = ("builtin:city", "builtin:room", "builtin:airplane")
+QUICK_SCENES = ("builtin:city",)
+QUICK_SHARED = ("teapot",)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("bench", help="benchmark build time against SAH and ray cost (PLOC, baselines, Embree)")
+    p.add_argument("scenes", nargs="*", help="scenes (builtin:NAME or files); default: built-ins and ../shared/scenes")
+    p.add_argument("--quick", action="store_true", help="a few-minute smoke run (small scenes, radii 1 and 14, 1 repeat)")
+    p.add_argument("--repeats", type=int, help="builds per method; the median is reported (default 3, quick 1)")
+    p.add_argument("--radii", help="comma-separated PLOC radii (default 1,2,4,8,14,25,50,100)")
+    p.add_argument("--sah", default="3,2", help="SAH constants c_T,c_I (default 3,2 as in the paper)")
+    p.add_argument("--embree-threads", type=int, default=0, help="Embree's threads (default 0: every core)")
+    p.add_argument("--out", default="out/bench", help="folder for bench.json and the plots (default out/bench)")
+    p.add_argument("--no-plots", action="store_true", help="skip the matplotlib plots")
+    p.add_argument("--json", action="store_true", help="print the JSON document instead of the tables")
+    p.add_argument("--markdown", help="also write the tables as Markdown to this file (for docs/benchmarks.md)")
+    p.add_argument("--from-json", help="re-render the tables, plots and Markdown of an earlier bench.json; run nothing")
+    p.set_defaults(run=run_bench)
+
+
+def default_scenes(quick: bool) -> list[str]:
+    from ..scenes import shared_scene_paths
+
+    shared = shared_scene_paths()
+    if quick:
+        return [*QUICK_SCENES, *[str(p) for p in shared if p.stem in QUICK_SHARED]]
+    return [*DEFAULT_BUILTINS, *[str(p) for p in shared]]
+
+
+def run_bench(args) -> int:
+    import os
+
+    # Before the native build's OpenMP runtime loads (it reads this once): on a shared 2-core
+    # machine, threads that spin while they wait at a barrier were measured to make a 20 ms
+    # build take over a second. Passive waiting is the fair setting here; machine.py records it.
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    from ..bench import engine, machine, methods, plots, report
+    from ..bench.image import image_width
+    from ..metrics.sah import parse_constants
+    from ..scenes import load_scene
+    from .common import emit_json
+
+    repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
+    if repeats < 1:
+        raise ConfigError(f"--repeats must be at least 1, got {repeats}")
+    radii = None
+    if args.radii:
+        try:
+            radii = [int(r) for r in args.radii.split(",")]
+        except ValueError:
+            raise ConfigError(f"--radii must be comma-separated integers, got {args.radii!r}") from None
+        if any(r < 1 for r in radii):
+            raise ConfigError(f"--radii must be >= 1, got {args.radii!r}")
+    sah = parse_constants(args.sah)
+    out = Path(args.out)
+    if args.from_json:
+        doc = report.read_json(args.from_json)
+        info, rows, unavailable, json_path = doc["machine"], doc["results"], doc["unavailable"], Path(args.from_json)
+    else:
+        scenes = [load_scene(s) for s in (args.scenes or default_scenes(args.quick))]
+        settings = engine.Settings(repeats=repeats, rays="quick" if args.quick else "bench",
+                                   image_width=image_width(args.quick), window_samples=64 if args.quick else 128,
+                                   embree_threads=args.embree_threads, sah=sah)
+        method_list = methods.method_list(args.quick, radii, sah)
+        info = machine.describe(args.embree_threads)
+        rows = _run_with_progress(engine, scenes, method_list, settings, Console(stderr=True))
+        unavailable = methods.unavailable_executions()
+        json_path = report.write_json(out / "bench.json", info, settings.to_json(), rows, unavailable)
+    pictures = [] if args.no_plots else plots.write_plots(rows, info, out)
+    if args.markdown:
+        from ..archive import atomic_path
+
+        with atomic_path(args.markdown) as tmp:
+            tmp.write_text(report.markdown(rows, info) + "\n")
+    if args.json:
+        emit_json({"json": str(json_path), "plots": [str(p) for p in pictures], "failures": report.failures(rows),
+                   "results": rows})
+    else:
+        stdout = Console() if sys.stdout.isatty() else Console(width=160)  # a file gets whole rows
+        for table in report.tables(rows, info):
+            stdout.print(table)
+        for name, reason in unavailable.items():
+            stdout.print(f"not measured: {name}: {reason}", highlight=False)
+        stdout.print(f"wrote {json_path}" + "".join(f"\nwrote {p}" for p in pictures), highlight=False)
+    problems = report.failures(rows)
+    for line in problems:
+        print(f"ploc bench: check failed: {line}", file=sys.stderr)
+    return 1 if problems else 0
+
+
+def _run_with_progress(engine, scenes, method_list, settings, console):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    total = len(scenes) * len(method_list)
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=console, transient=True, disable=not console.is_terminal) as bar:
+        task = bar.add_task("bench", total=total)
+        started = []
+
+        def progress(scene, method):
+            if started:
+                bar.advance(task)
+            started.append(1)
+            bar.update(task, description=f"{Path(scene.name).name[:24]:24} {method.key[:34]:34}")
+
+        rows = engine.run(scenes, method_list, settings, progress)
+        bar.advance(task)
+    return rows

@@ -1,0 +1,140 @@
+"""`ploc view`, `ploc animate`, `ploc render` and `ploc rerun`: the visualizers on a trace file.
+
+They read a trace (`ploc trace ... -o run.trace`, or any execution's) and never re-run the build.
+`view` opens a window that steps through the run (or, with --save, writes one step as a PNG,
+which works without a display); `animate` writes a GIF or MP4 of the steps; `render` draws the
+3D panels with pyvista (offscreen to a PNG with -o, else a window); `rerun` writes a recording.
+"""
+
+from __future__ import annotations
+
+from ..errors import PlocError
+from ..trace import Trace
+from .common import emit_json
+
+AXES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
+
+
+def _add_common(p) -> None:
+    p.add_argument("trace", help="a trace file (ploc trace SCENE -o FILE.trace)")
+    p.add_argument("--views", default=None,
+                   help="comma-separated views: scene, morton, search, neighbours, merges, compaction, collapse, step")
+    p.add_argument("--axes", choices=sorted(AXES),
+                   help="projection of the 2D views (default xy, unless the scene is flat along x or y)")
+    p.add_argument("--cluster", type=int, help="slot the search view looks around (default: the middle one)")
+
+
+def register(sub) -> None:
+    v = sub.add_parser("view", help="step through a trace in a window (keys, slider, jump box)")
+    _add_common(v)
+    v.add_argument("--step", default="0",
+                   help="first step: an index, or morton, sort, collapse, NAME:K (e.g. merge:3) (default 0)")
+    v.add_argument("--save", metavar="PNG", help="write the window at --step to a PNG instead of opening it")
+    v.set_defaults(run=run_view)
+
+    a = sub.add_parser("animate", help="write a GIF or MP4 with one frame per step")
+    _add_common(a)
+    a.add_argument("--output", "-o", required=True, help="FILE.gif or FILE.mp4")
+    a.add_argument("--fps", type=float, default=2.0, help="frames per second (default 2)")
+    a.add_argument("--max-frames", type=int, default=120,
+                   help="at most this many frames, evenly spaced over the steps (default 120)")
+    a.add_argument("--detail", type=int, metavar="D",
+                   help="every step of the first D iterations, then one frame per later iteration")
+    a.add_argument("--dpi", type=int, default=80, help="resolution of the frames (default 80)")
+    a.add_argument("--json", action="store_true")
+    a.set_defaults(run=run_animate)
+
+    r = sub.add_parser("render", help="3D pictures with pyvista: clusters, BVH boxes at a depth, leaves")
+    r.add_argument("trace")
+    r.add_argument("--output", "-o", help="write a PNG offscreen (no display needed); without it, open a window")
+    r.add_argument("--panels", default="clusters,boxes,leaves", help="any of clusters, boxes, leaves (default all)")
+    r.add_argument("--iteration", type=int, help="iteration whose clusters colour the mesh (default: the middle)")
+    r.add_argument("--depth", type=int, help="depth of the BVH boxes (default 6)")
+    r.add_argument("--tree", choices=["binary", "bvh"], default="binary",
+                   help="boxes of the binary tree or of the final (collapsed) BVH (default binary)")
+    r.add_argument("--json", action="store_true")
+    r.set_defaults(run=run_render)
+
+    e = sub.add_parser("rerun", help="export a trace to a rerun recording (needs the optional rerun-sdk)")
+    e.add_argument("trace")
+    e.add_argument("--output", "-o", required=True, help="FILE.rrd")
+    e.add_argument("--json", action="store_true")
+    e.set_defaults(run=run_rerun)
+
+
+def _options(args) -> dict:
+    return {"axes": AXES[args.axes] if args.axes else None, "cluster": args.cluster}
+
+
+def run_view(args) -> int:
+    from viz import views as viewlib
+    from viz.stepper import INTERACTIVE_VIEWS, Stepper
+
+    trace = Trace.load(args.trace)
+    views = viewlib.parse_views(args.views) if args.views else INTERACTIVE_VIEWS
+    step = int(args.step) if args.step.isdigit() else args.step
+    if args.save:
+        stepper = Stepper(trace, views=views, controls=False, step=step, **_options(args))
+        from reference.archive import atomic_path
+
+        with atomic_path(args.save) as tmp:
+            stepper.fig.savefig(tmp, dpi=100, format="png")
+        print(f"wrote {args.save}  ({stepper.title.splitlines()[0]})")
+        return 0
+    import matplotlib
+
+    from viz.notebook import live_backend
+
+    if matplotlib.get_backend().lower() == "agg" or not live_backend():
+        raise PlocError("ploc view needs a display for its window ($DISPLAY is unset or matplotlib has no GUI "
+                        "backend): use --save FILE.png, ploc animate, or viz.view(trace) in Jupyter")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(4.6 * len(views) + 0.2, 5.6))
+    stepper = Stepper(trace, fig=fig, views=views, step=step, **_options(args))
+    fig._ploc_stepper = stepper  # the figure keeps its controller alive while the window is open
+    plt.show()
+    return 0
+
+
+def run_animate(args) -> int:
+    from viz import views as viewlib
+    from viz.animate import animate
+
+    trace = Trace.load(args.trace)
+    views = viewlib.parse_views(args.views) if args.views else viewlib.DEFAULT_VIEWS
+    report = animate(trace, args.output, views=views, fps=args.fps, max_frames=args.max_frames, dpi=args.dpi,
+                     detail=args.detail, **_options(args))
+    if args.json:
+        emit_json(report)
+    else:
+        print(f"wrote {report['path']}  ({report['frames']} frames at {report['fps']:g} fps, "
+              f"{report['size'][0]}x{report['size'][1]}, views {', '.join(views)})")
+    return 0
+
+
+def run_render(args) -> int:
+    from viz import pyvista3d
+
+    trace = Trace.load(args.trace)
+    panels = tuple(p.strip() for p in args.panels.split(","))
+    if args.output:
+        report = pyvista3d.render_png(trace, args.output, panels, args.iteration, args.depth, args.tree)
+    else:
+        report = {"panels": pyvista3d.show(trace, panels, args.iteration, args.depth, args.tree)}
+    if args.json:
+        emit_json(report)
+    elif args.output:
+        print(f"wrote {report['path']}  ({', '.join(p['panel'] for p in report['panels'])})")
+    return 0
+
+
+def run_rerun(args) -> int:
+    from viz.rerun_export import export
+
+    report = export(Trace.load(args.trace), args.output)
+    if args.json:
+        emit_json(report)
+    else:
+        print(f"wrote {report['path']}  ({report['steps']} steps; open it with: rerun {report['path']})")
+    return 0

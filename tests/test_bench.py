@@ -1,0 +1,102 @@
+"""`ploc bench`: one quick run end to end (no timing assertions), plus its small pieces."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from reference.bench.engine import pareto_front
+from reference.bench.report import checks
+from reference.cli.main import main
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    import contextlib
+    import io
+
+    buffer = io.StringIO()
+    with contextlib.redirect_stdout(buffer):
+        code = main(["bench", "--quick", "--out", str(out), "--json"])
+    return code, json.loads(buffer.getvalue()), out
+
+
+@pytest.mark.xdist_group("shared:teapot")
+def test_quick_bench_runs_and_checks_every_tree(quick_run):
+    code, summary, out = quick_run
+    # Another registered execution may fail (its own tests say why); the bench must report it
+    # and go on. Every row of the reference, the baselines and Embree must pass.
+    failing = [r for r in summary["results"] if ("valid" in r or "error" in r) and checks(r) != "ok"]
+    assert code == (1 if failing else 0) and len(failing) == len(summary["failures"])
+    assert all(r["family"] == "execution" and "error" in r for r in failing), summary["failures"]
+    doc = json.loads((out / "bench.json").read_text())
+    assert doc["format"] == "ploc-bench" and doc["machine"]["cores"] >= 1 and doc["settings"]["repeats"] == 1
+    rows = [r for r in doc["results"] if "skipped" not in r]
+    families = {r["family"] for r in rows}
+    assert {"ploc", "ploc-grow", "ploc-extended", "lbvh", "sweep", "exact", "embree"} <= families
+    scenes = {r["scene"] for r in rows}
+    assert "builtin:city" in scenes and any(s.endswith("teapot.npy") for s in scenes)
+    for r in rows:
+        if "error" in r:
+            assert r["family"] == "execution", r
+            continue
+        assert r["build_seconds"] > 0 and len(r["build_times"]) == 1
+        if "valid" not in r:
+            assert r["family"] == "embree" and r["quality"] == "high"
+            continue
+        assert r["valid"] and r["deterministic"] and checks(r) == "ok", r["key"]
+        assert r["embree_agreement"]["agree"] and r["embree_agreement"]["rays"] == r["ray_cost"]["rays"]
+        assert r["sah_cost"] > 0 and r["ray_cost"]["node_visits"] >= 1
+        assert r["time_to_image"]["high"]["rays"] > r["time_to_image"]["low"]["rays"]
+        if r["family"].startswith("ploc"):
+            assert 0 <= r["window_error"]["overall"] <= 1
+        if r["family"] == "execution":
+            assert r["same_tree_as_reference"] is True, r["key"]
+
+
+def test_quick_bench_writes_plots(quick_run):
+    _, summary, out = quick_run
+    names = {p.rsplit("/", 1)[-1] for p in summary["plots"]}
+    assert {"bench-city.png", "bench-teapot.png", "bench-sah-vs-radius.png"} <= names
+    for name in names:
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) < 200_000
+
+
+def test_table_lists_every_measured_method(quick_run):
+    from rich.console import Console
+
+    from reference.bench.report import tables
+
+    _, summary, _ = quick_run
+    console = Console(width=200, record=True)
+    machine = json.loads(open(summary["json"]).read())["machine"]
+    for table in tables(summary["results"], machine):
+        console.print(table)
+    text = console.export_text()
+    assert "PLOC r=14" in text and "LBVH" in text and "Embree medium" in text and machine["cpu"] in text
+
+
+def test_pareto_front():
+    points = [(1, 10), (2, 5), (3, 7), (4, 4), (5, 4), (0.5, 20)]
+    assert pareto_front(points) == [5, 0, 1, 3]
+
+
+@pytest.mark.parametrize("argv,needle", [(["--repeats", "0"], "repeats"), (["--radii", "1,x"], "radii"),
+                                          (["--sah", "3"], "SAH constants"), (["builtin:nope"], "nope")])
+def test_bad_options_exit_2(capsys, argv, needle):
+    assert main(["bench", *argv, "--quick"]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_rerender_from_json(quick_run, tmp_path, capsys):
+    """--from-json redraws the tables, plots and Markdown of a run without measuring again."""
+    _, summary, _ = quick_run
+    md = tmp_path / "tables.md"
+    assert main(["bench", "--from-json", summary["json"], "--out", str(tmp_path), "--markdown", str(md)]) in (0, 1)
+    text = md.read_text()
+    assert "| PLOC r=14 | adaptive |" in text and "Embree medium" in text and "builtin:city" in text
+    assert (tmp_path / "bench-sah-vs-radius.png").exists()
+    assert "builtin:city" in capsys.readouterr().out

@@ -1,0 +1,112 @@
+"""The CUDA backend (gpu/cuda compiled by nvcc). Without a GPU only the first test runs: the module
+was compiled and linked by `make test`, and the probe says why it cannot run. The rest are marked
+`gpu` (strict mode lets them skip) and run on a GPU machine through gpu/cuda/device_check.sh: the
+GPU fast paths (shared-memory window, atomicMin keys, the device-side loop, CUB sort) against the
+native backend and the reference, traces included.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from reference import Config, build
+from reference.compare import compare_traces
+from tests.conftest import cached_build, require_execution, scene
+
+
+def test_cuda_module_is_compiled_and_says_why_it_cannot_run():
+    from gpu.cuda import native
+
+    module = native._load("_ploc_cuda")  # ImportError here: the nvcc build did not happen
+    assert module.backend == "cuda"
+    reason = native.cuda_unavailable()
+    has_device = module.unavailable_reason() == ""
+    assert (reason is None) == has_device
+    if not has_device:
+        assert reason.startswith(("no CUDA device", "CUDA device of compute capability")), reason
+
+
+@pytest.fixture(scope="module")
+def cuda():
+    require_execution("cuda")
+    from gpu.cuda import native
+
+    return native
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("spec,radius,ties,leaves", [
+    ("builtin:city", 14, "robust", "adaptive"), ("builtin:copies", 2, "paper", "1"),
+    ("builtin:random", 100, "robust", "4"), ("shared:teapot", 25, "paper", "adaptive"),
+    ("shared:bunny", 14, "robust", "adaptive"), ("shared:dragon_res2", 14, "robust", "1")])
+def test_same_run_as_native(cuda, spec, radius, ties, leaves):
+    expected = cached_build(spec, "native", radius, ties, leaves)
+    actual = cached_build(spec, "cuda", radius, ties, leaves)
+    assert compare_traces(expected.trace, actual.trace) is None
+    assert actual.digest == expected.digest
+
+
+@pytest.mark.gpu
+def test_radius_schedule_grow(cuda):
+    config = Config(leaves="adaptive", radius_schedule="grow")
+    expected = build(scene("shared:bunny"), config, impl="native", record=True)
+    actual = build(scene("shared:bunny"), config, impl="cuda", record=True)
+    assert compare_traces(expected.trace, actual.trace) is None
+
+
+@pytest.mark.gpu
+def test_wide_radius_uses_the_direct_kernel(cuda):
+    """r = 800: the window (B + 2r boxes) exceeds 48 KiB of shared memory, so the direct kernel runs."""
+    expected = cached_build("shared:teapot", "native", 800, "robust", "1")
+    actual = cached_build("shared:teapot", "cuda", 800, "robust", "1")
+    assert compare_traces(expected.trace, actual.trace) is None
+
+
+@pytest.mark.gpu
+def test_fast_mode_matches_debug_mode_on_a_million(cuda):
+    """The fast mode syncs with the host only every few iterations: same tree as native."""
+    base = scene("shared:dragon_res2").primitives
+    tiles = [base + np.float32(k * 2.0) * np.array([1, 0, 0], np.float32) for k in range(5)]
+    triangles = np.concatenate(tiles)
+    boxes = np.stack([triangles.min(1), triangles.max(1)], 1)
+    for leaves in ("1", "adaptive"):
+        config = Config(leaves=leaves)
+        assert cuda.build_cuda(boxes, config).bvh.digest() == cuda.build_native(boxes, config).bvh.digest()
+
+
+@pytest.mark.gpu
+def test_tiny_scenes(cuda):
+    for n in (1, 2, 3):
+        boxes = np.stack([np.arange(n * 3, dtype=np.float32).reshape(n, 3)] * 2, axis=1)
+        for leaves in ("1", "adaptive"):
+            assert build(boxes, Config(leaves=leaves), impl="cuda").digest == \
+                build(boxes, Config(leaves=leaves), impl="native").digest
+
+
+@pytest.mark.gpu
+def test_rays_same_as_native(cuda):
+    from reference.metrics.rays import ray_set
+
+    triangles = scene("shared:bunny").primitives
+    bvh = cached_build("shared:bunny", "native", 14, "robust", "adaptive", record=False).bvh
+    origins, directions = ray_set(triangles, "quick")
+    a = cuda.trace_rays(bvh, triangles, origins, directions, backend="native")
+    b = cuda.trace_rays(bvh, triangles, origins, directions, backend="cuda")
+    for key in a:
+        assert np.array_equal(a[key], b[key]), key
+
+
+@pytest.mark.gpu
+@pytest.mark.parametrize("fraction", [0.0, 0.3, 0.7, 0.99])
+def test_out_of_memory_is_a_memory_error(cuda, fraction):
+    """An allocation the device cannot satisfy fails with MemoryError naming it, at any stage; all
+    memory is returned and the next build works (tests/test_native.py drives the same path)."""
+    boxes = scene("shared:teapot").boxes
+    peak = cuda.build_cuda(boxes, Config(leaves="adaptive")).extra["peak_device_bytes"]
+    limit = max(1, int(peak * fraction))
+    with pytest.raises(MemoryError, match="out of device memory allocating"):
+        cuda.build_cuda(boxes, Config(leaves="adaptive"), memory_limit=limit)
+    assert cuda.cuda_module().working_memory_bytes() == 0
+    again = cuda.build_cuda(boxes, Config(leaves="adaptive"))
+    assert again.bvh.digest() == cached_build("shared:teapot", "native", 14, "robust", "adaptive").digest

@@ -1,0 +1,44 @@
+# The egui step-through debugger (viz/egui), a make fragment included by the Makefile.
+#   make egui            build viz/egui/target/release/ploc-debugger (`ploc debug TRACE` runs it)
+#   make egui-fixtures   write the Rust tests' traces with the Python reference into build/egui-fixtures/
+#   make egui-test       cargo build --all-targets, the fixtures, cargo test; part of `make test`
+# Needs cargo >= 1.95 (rustup.rs); the image snapshots render through Mesa's lavapipe
+# (mesa-vulkan-drivers, in .ci/apt-packages.txt). The tests run in the release profile, so they
+# reuse the binary's compiled dependencies instead of building the egui stack twice.
+EGUI_DIR := viz/egui
+EGUI_FIXTURES := build/egui-fixtures
+CARGO ?= cargo
+
+TEST_PREREQS += egui-test
+
+.PHONY: egui egui-all egui-fixtures egui-test egui-cargo
+
+egui-cargo:
+	@command -v $(CARGO) > /dev/null || { echo "viz/egui needs cargo (Rust >= 1.95; https://rustup.rs)" >&2; exit 1; }
+
+egui: egui-cargo
+	cd $(EGUI_DIR) && $(CARGO) build --release --locked
+
+# --all-targets builds the binary, the tests and the example with one feature set (dev-dependencies
+# change some crates' features), so the egui stack is compiled once and `cargo test` only runs.
+egui-all: egui-cargo
+	cd $(EGUI_DIR) && $(CARGO) build --release --locked --all-targets
+
+# Rewritten when the reference changes: the traces are its output, so the Rust tests always read
+# what the current reference writes.
+$(EGUI_FIXTURES)/.stamp: $(STAMP) $(shell find reference -name '*.py') $(EGUI_DIR)/build.mk
+	@mkdir -p $(EGUI_FIXTURES)
+	$(BIN)/ploc trace builtin:teaching --impl vectorized --leaves adaptive -o $(EGUI_FIXTURES)/teaching.trace --json > /dev/null
+	$(BIN)/ploc trace builtin:teaching --impl sequential --leaves adaptive -o $(EGUI_FIXTURES)/teaching-seq.trace --json > /dev/null
+	$(BIN)/ploc trace builtin:teaching --impl vectorized --leaves adaptive --radius 2 -o $(EGUI_FIXTURES)/teaching-r2.trace --json > /dev/null
+	$(BIN)/ploc trace builtin:random --impl vectorized -o $(EGUI_FIXTURES)/random.trace --json > /dev/null
+	$(BIN)/ploc trace builtin:copies --impl vectorized --leaves 4 -o $(EGUI_FIXTURES)/copies.trace --json > /dev/null
+	touch $@
+
+egui-fixtures: $(EGUI_FIXTURES)/.stamp
+
+# XDG_RUNTIME_DIR: Mesa's Vulkan driver looks for a Wayland session there and complains on
+# stderr when it is unset (as under CI); a private empty folder keeps the log clean.
+egui-test: egui-all egui-fixtures
+	@mkdir -p -m 700 build/egui-xdg
+	cd $(EGUI_DIR) && XDG_RUNTIME_DIR=$(CURDIR)/build/egui-xdg $(CARGO) test --release --locked

@@ -1,0 +1,334 @@
+//! The first divergence between two traces, mirroring reference/compare.py check for check.
+//!
+//! The walk follows the pipeline, so the first difference is the earliest cause: the input
+//! (config, primitive count), the normalised frame and Morton codes, the sort, the leaf boxes,
+//! then per iteration the cluster array, the search (nn, distance), the merges (new_node, then the
+//! new nodes' children and boxes) and the compaction, then the iteration count, the collapse and
+//! the final BVH. Floats compare bit for bit. The message is the one `ploc compare` prints (Python
+//! reprs included), which the Python tests check on tampered traces.
+
+use serde_json::Value;
+
+use crate::steps::{Phase, Step, index_of, steps};
+use crate::trace::{Trace, python_repr};
+
+/// A value at the divergence, printed as Python prints it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Val {
+    Int(i64),
+    Float(f64),
+    Bool(bool),
+    Text(String),
+    List(Vec<Val>),
+    Json(Value),
+}
+
+impl Val {
+    pub fn repr(&self) -> String {
+        match self {
+            Val::Int(v) => v.to_string(),
+            Val::Float(v) => py_float(*v),
+            Val::Bool(b) => if *b { "True" } else { "False" }.into(),
+            Val::Text(s) => format!("'{s}'"),
+            Val::List(items) => format!("[{}]", items.iter().map(Val::repr).collect::<Vec<_>>().join(", ")),
+            Val::Json(v) => python_repr(v),
+        }
+    }
+
+    /// JSON as Python's json.dumps writes it (non-finite floats as Infinity / NaN).
+    pub fn to_json(&self) -> String {
+        match self {
+            Val::Int(v) => v.to_string(),
+            Val::Float(v) if v.is_nan() => "NaN".into(),
+            Val::Float(v) if v.is_infinite() => if *v > 0.0 { "Infinity" } else { "-Infinity" }.into(),
+            Val::Float(v) => py_float(*v),
+            Val::Bool(b) => b.to_string(),
+            Val::Text(s) => Value::String(s.clone()).to_string(),
+            Val::List(items) => format!("[{}]", items.iter().map(Val::to_json).collect::<Vec<_>>().join(", ")),
+            Val::Json(v) => v.to_string(),
+        }
+    }
+}
+
+/// Python's repr of a float: the shortest round-trip digits, fixed notation for exponents -4..16.
+pub fn py_float(v: f64) -> String {
+    if v.is_nan() {
+        return "nan".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "inf" } else { "-inf" }.into();
+    }
+    let sci = format!("{v:e}");
+    let (mantissa, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let negative = mantissa.starts_with('-');
+    let digits: String = mantissa.chars().filter(char::is_ascii_digit).collect();
+    let sign = if negative { "-" } else { "" };
+    if (-4..16).contains(&exp) {
+        let point = exp + 1; // digits before the decimal point
+        let body = if point <= 0 {
+            format!("0.{}{}", "0".repeat((-point) as usize), digits)
+        } else if point as usize >= digits.len() {
+            format!("{}{}.0", digits, "0".repeat(point as usize - digits.len()))
+        } else {
+            format!("{}.{}", &digits[..point as usize], &digits[point as usize..])
+        };
+        format!("{sign}{body}")
+    } else {
+        let m = if digits.len() > 1 { format!("{}.{}", &digits[..1], &digits[1..]) } else { digits };
+        format!("{sign}{m}e{}{:02}", if exp < 0 { '-' } else { '+' }, exp.abs())
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    pub step: String,
+    pub field: String,
+    pub index: Option<i64>,
+    pub iteration: Option<usize>,
+    pub a: Val,
+    pub b: Val,
+    pub what: String,
+}
+
+impl std::fmt::Display for Divergence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut where_ = vec![format!("step {}", self.step)];
+        if let Some(k) = self.iteration {
+            where_.insert(0, format!("iteration {k}"));
+        }
+        if let Some(i) = self.index {
+            where_.push(format!("{} {i}", self.what));
+        }
+        write!(f, "first divergence at {}: {} is {} in A, {} in B", where_.join(", "), self.field, self.a.repr(), self.b.repr())
+    }
+}
+
+impl Divergence {
+    /// The debugger step to show for this divergence, as an index into trace A's steps.
+    pub fn step_index(&self, a: &Trace) -> usize {
+        let k = a.iterations();
+        let last = steps(k, a.collapse.is_some()).len() - 1;
+        let at = |phase, it: usize| if it < k { index_of(Step { phase, iteration: Some(it) }, k) } else { last };
+        let it = self.iteration.unwrap_or(0);
+        match self.step.as_str() {
+            "input" | "morton" => 0,
+            "sort" | "boxes" => 1,
+            "clusters" | "search" => at(Phase::Search, it),
+            "merge" => at(Phase::Merge, it),
+            "compaction" => at(Phase::Compaction, it),
+            // One run stopped after `it` iterations: show the last compaction both have.
+            "iterations" if it > 0 => at(Phase::Compaction, it - 1),
+            "iterations" => 1,
+            _ => last,
+        }
+    }
+
+    pub fn to_json(&self) -> String {
+        let opt = |v: Option<i64>| v.map_or("null".to_string(), |v| v.to_string());
+        format!(
+            "{{\"a\": {}, \"b\": {}, \"field\": {}, \"index\": {}, \"iteration\": {}, \"message\": {}, \"step\": {}, \"what\": {}}}",
+            self.a.to_json(),
+            self.b.to_json(),
+            Value::String(self.field.clone()),
+            opt(self.index),
+            opt(self.iteration.map(|k| k as i64)),
+            Value::String(self.to_string()),
+            Value::String(self.step.clone()),
+            Value::String(self.what.clone()),
+        )
+    }
+}
+
+/// Rows that compare bit for bit and print as Python's `.tolist()` / `.item()` would.
+trait Row: Copy {
+    fn bits(self) -> u128;
+    fn val(self) -> Val;
+}
+
+impl Row for i32 {
+    fn bits(self) -> u128 {
+        self as u32 as u128
+    }
+    fn val(self) -> Val {
+        Val::Int(self as i64)
+    }
+}
+
+impl Row for u8 {
+    fn bits(self) -> u128 {
+        self as u128
+    }
+    fn val(self) -> Val {
+        Val::Int(self as i64)
+    }
+}
+
+impl Row for u64 {
+    fn bits(self) -> u128 {
+        self as u128
+    }
+    fn val(self) -> Val {
+        Val::Int(self as i64)
+    }
+}
+
+impl Row for f32 {
+    fn bits(self) -> u128 {
+        self.to_bits() as u128
+    }
+    fn val(self) -> Val {
+        Val::Float(self as f64)
+    }
+}
+
+impl Row for [f32; 3] {
+    fn bits(self) -> u128 {
+        (self[0].to_bits() as u128) | ((self[1].to_bits() as u128) << 32) | ((self[2].to_bits() as u128) << 64)
+    }
+    fn val(self) -> Val {
+        Val::List(self.iter().map(|&v| Val::Float(v as f64)).collect())
+    }
+}
+
+/// compare._first_difference: the first differing row, or the shorter length if only lengths differ.
+fn first_difference<T: Row>(a: &[T], b: &[T]) -> Option<usize> {
+    let n = a.len().min(b.len());
+    if let Some(i) = (0..n).find(|&i| a[i].bits() != b[i].bits()) {
+        return Some(i);
+    }
+    (a.len() != b.len()).then_some(n)
+}
+
+fn check<T: Row>(step: &str, field: &str, a: &[T], b: &[T], what: &str, iteration: Option<usize>, index_map: Option<&[usize]>) -> Option<Divergence> {
+    let i = first_difference(a, b)?;
+    let missing = || Val::Text("<missing>".into());
+    Some(Divergence {
+        step: step.into(),
+        field: field.into(),
+        index: Some(index_map.and_then(|m| m.get(i).copied()).unwrap_or(i) as i64),
+        iteration,
+        a: a.get(i).map_or_else(missing, |v| v.val()),
+        b: b.get(i).map_or_else(missing, |v| v.val()),
+        what: what.into(),
+    })
+}
+
+fn whole(step: &str, field: &str, iteration: Option<usize>, a: Val, b: Val) -> Divergence {
+    Divergence { step: step.into(), field: field.into(), index: None, iteration, a, b, what: "cluster".into() }
+}
+
+fn gather<T: Copy>(values: &[T], ids: &[usize]) -> Vec<T> {
+    ids.iter().filter_map(|&i| values.get(i).copied()).collect()
+}
+
+/// None when the two traces record the same run bit for bit; else the first divergence.
+pub fn first_divergence(a: &Trace, b: &Trace) -> Option<Divergence> {
+    for key in ["config", "primitives"] {
+        let (va, vb) = (a.meta.get(key).cloned().unwrap_or(Value::Null), b.meta.get(key).cloned().unwrap_or(Value::Null));
+        if va != vb {
+            return Some(whole("input", key, None, Val::Json(va), Val::Json(vb)));
+        }
+    }
+    let d = check("morton", "frame/exponent", &[a.exponent], &[b.exponent], "axis", None, None)
+        .or_else(|| check("morton", "morton/frame_lo", &a.frame_lo, &b.frame_lo, "axis", None, None))
+        .or_else(|| check("morton", "morton/frame_hi", &a.frame_hi, &b.frame_hi, "axis", None, None))
+        .or_else(|| check("morton", "morton/frame_scale", &a.frame_scale, &b.frame_scale, "axis", None, None))
+        .or_else(|| check("morton", "code", &a.codes, &b.codes, "primitive", None, None))
+        .or_else(|| check("sort", "order", &a.order, &b.order, "position", None, None))
+        .or_else(|| {
+            let leaves = a.first_leaf()..a.node_count();
+            check("boxes", "leaf lo", &a.node_lo[leaves.clone()], &b.node_lo[leaves.clone()], "position", None, None)
+                .or_else(|| check("boxes", "leaf hi", &a.node_hi[leaves.clone()], &b.node_hi[leaves], "position", None, None))
+        });
+    if d.is_some() {
+        return d;
+    }
+    for k in 0..a.iterations().min(b.iterations()) {
+        let (ia, ib) = (a.iteration(k), b.iteration(k));
+        let it = Some(k);
+        let d = check("clusters", "clusters", ia.clusters, ib.clusters, "cluster", it, None)
+            .or_else(|| check("search", "nn", ia.nn, ib.nn, "cluster", it, None))
+            .or_else(|| check("search", "distance", ia.distance, ib.distance, "cluster", it, None))
+            .or_else(|| check("merge", "new_node", ia.new_node, ib.new_node, "cluster", it, None))
+            .or_else(|| {
+                let slots: Vec<usize> = (0..ia.len()).filter(|&i| ia.new_node[i] >= 0).collect();
+                let ids: Vec<usize> = slots.iter().map(|&i| ia.new_node[i] as usize).collect();
+                let s = Some(slots.as_slice());
+                check("merge", "node left", &gather(&a.left, &ids), &gather(&b.left, &ids), "cluster", it, s)
+                    .or_else(|| check("merge", "node right", &gather(&a.right, &ids), &gather(&b.right, &ids), "cluster", it, s))
+                    .or_else(|| check("merge", "node lo", &gather(&a.node_lo, &ids), &gather(&b.node_lo, &ids), "cluster", it, s))
+                    .or_else(|| check("merge", "node hi", &gather(&a.node_hi, &ids), &gather(&b.node_hi, &ids), "cluster", it, s))
+            })
+            .or_else(|| check("compaction", "next_position", ia.next_position, ib.next_position, "cluster", it, None));
+        if d.is_some() {
+            return d;
+        }
+    }
+    if a.iterations() != b.iterations() {
+        let k = Some(a.iterations().min(b.iterations()));
+        return Some(whole("iterations", "count", k, Val::Int(a.iterations() as i64), Val::Int(b.iterations() as i64)));
+    }
+    match (&a.collapse, &b.collapse) {
+        (Some(_), None) | (None, Some(_)) => {
+            return Some(whole("collapse", "present", None, Val::Bool(a.collapse.is_some()), Val::Bool(b.collapse.is_some())));
+        }
+        (Some(ca), Some(cb)) => {
+            let d = check("collapse", "primitives", &ca.primitives, &cb.primitives, "node", None, None)
+                .or_else(|| check("collapse", "area", &ca.area, &cb.area, "node", None, None))
+                .or_else(|| check("collapse", "cost_leaf", &ca.cost_leaf, &cb.cost_leaf, "node", None, None))
+                .or_else(|| check("collapse", "cost_interior", &ca.cost_interior, &cb.cost_interior, "node", None, None))
+                .or_else(|| check("collapse", "cost", &ca.cost, &cb.cost, "node", None, None))
+                .or_else(|| check("collapse", "collapsible", &ca.collapsible, &cb.collapsible, "node", None, None))
+                .or_else(|| check("collapse", "state", &ca.state, &cb.state, "node", None, None))
+                .or_else(|| check("collapse", "new_id", &ca.new_id, &cb.new_id, "node", None, None));
+            if d.is_some() {
+                return d;
+            }
+        }
+        (None, None) => {}
+    }
+    let (x, y) = (&a.bvh, &b.bvh);
+    check("bvh", "lo", &x.lo, &y.lo, "node", None, None)
+        .or_else(|| check("bvh", "hi", &x.hi, &y.hi, "node", None, None))
+        .or_else(|| check("bvh", "left", &x.left, &y.left, "node", None, None))
+        .or_else(|| check("bvh", "right", &x.right, &y.right, "node", None, None))
+        .or_else(|| check("bvh", "first", &x.first, &y.first, "node", None, None))
+        .or_else(|| check("bvh", "count", &x.count, &y.count, "node", None, None))
+        .or_else(|| check("bvh", "prims", &x.prims, &y.prims, "prims entry", None, None))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_print_as_python_repr() {
+        for (v, s) in [
+            (2.0, "2.0"),
+            (0.1f32 as f64, "0.10000000149011612"),
+            (1e-5, "1e-05"),
+            (1.5e-7, "1.5e-07"),
+            (123456.0, "123456.0"),
+            (1e16, "1e+16"),
+            (1.25e17, "1.25e+17"),
+            (0.0001, "0.0001"),
+            (-3.5, "-3.5"),
+            (0.0, "0.0"),
+            (f64::INFINITY, "inf"),
+        ] {
+            assert_eq!(py_float(v), s, "{v}");
+        }
+    }
+
+    #[test]
+    fn first_difference_follows_compare_py() {
+        assert_eq!(first_difference(&[1, 2, 3], &[1, 2, 3]), None);
+        assert_eq!(first_difference(&[1, 2, 3], &[1, 5, 3]), Some(1));
+        assert_eq!(first_difference(&[1, 2], &[1, 2, 3]), Some(2));
+        // -0.0 and 0.0 differ bit for bit, as in the reference.
+        assert_eq!(first_difference(&[0.0f32], &[-0.0f32]), Some(0));
+        let d = check("search", "nn", &[1, 2], &[1, 2, 3], "cluster", Some(4), None).unwrap();
+        assert_eq!(d.to_string(), "first divergence at iteration 4, step search, cluster 2: nn is '<missing>' in A, 3 in B");
+    }
+}
