@@ -26,6 +26,7 @@ $(PLOC_CUDA_BUILD)/.built: $(STAMP) $(PLOC_CUDA_SOURCES)
 		cuda_flags="-DPLOC_CUDA=ON -DCMAKE_CUDA_COMPILER=$$cu/bin/nvcc"; \
 	fi; \
 	echo "gpu/cuda: configuring $(PLOC_CUDA_BUILD) (CUDA backend: $(PLOC_CUDA_BUILD_GPU))"; \
+	mkdir -p $(PLOC_CUDA_BUILD); \
 	cmake -S gpu/cuda -B $(PLOC_CUDA_BUILD) $(PLOC_CUDA_GENERATOR) -DCMAKE_BUILD_TYPE=Release \
 		-DPython_EXECUTABLE=$(abspath $(BIN)/python) -DPLOC_CCCL_INCLUDE=$$cu/include/cccl \
 		$$cuda_flags "-DCMAKE_CUDA_FLAGS=-L$$cu/lib -I$$cu/include" > $(PLOC_CUDA_BUILD).configure.log 2>&1 \

@@ -3,8 +3,8 @@
 #   make egui-fixtures   write the Rust tests' traces with the Python reference into build/egui-fixtures/
 #   make egui-test       cargo build --all-targets, the fixtures, cargo test; part of `make test`
 # Needs cargo >= 1.95 (rustup.rs); the image snapshots render through Mesa's lavapipe
-# (mesa-vulkan-drivers, in .ci/apt-packages.txt). The tests run in the release profile, so they
-# reuse the binary's compiled dependencies instead of building the egui stack twice.
+# (mesa-vulkan-drivers, in .ci/apt-packages.txt). The tests run in the release profile and are built
+# together with the binary (egui-all), so the egui stack is compiled once.
 EGUI_DIR := viz/egui
 EGUI_FIXTURES := build/egui-fixtures
 CARGO ?= cargo
