@@ -79,6 +79,12 @@ class Bvh:
         return cls(**{name: arrays[name] for name, _ in ARRAYS})
 
 
+def ragged_arange(counts: np.ndarray) -> np.ndarray:
+    """[0..c0), [0..c1), ... concatenated: the offsets inside each leaf's primitive range."""
+    ends = np.cumsum(counts)
+    return np.arange(ends[-1] if len(ends) else 0) - np.repeat(ends - counts, counts)
+
+
 def digest_arrays(arrays: dict[str, np.ndarray]) -> str:
     h = hashlib.sha256(b"ploc-bvh-v1\n")
     for name, dtype in ARRAYS:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .bvh import Bvh
+from .bvh import Bvh, ragged_arange
 from .geometry import F32, surface_area, surface_area_xyz, to_frame
 from .trace import STATE_INTERIOR, STATE_INVALID, STATE_LEAF
 
@@ -166,15 +166,10 @@ def collapse_vectorized(binary: Bvh, scale: np.float32, config, batches: list[np
     count = np.where(is_leaf, size[kept], 0).astype(np.int32)
     first = np.where(is_leaf, np.cumsum(count) - count, -1).astype(np.int32)
     leaf_nodes = kept[is_leaf]
-    prims = left_to_right[np.repeat(start[leaf_nodes], size[leaf_nodes]) + _ragged_arange(size[leaf_nodes])]
+    prims = left_to_right[np.repeat(start[leaf_nodes], size[leaf_nodes]) + ragged_arange(size[leaf_nodes])]
     if record is not None:
         record.collapse(primitives=size, area=area, cost_leaf=cost_leaf, cost_interior=cost_interior, cost=cost,
                         collapsible=collapsible, state=state, new_id=new_id)
     return Bvh(lo=binary.lo[kept], hi=binary.hi[kept],
                left=np.where(is_leaf, -1, new_id[left[kept]]), right=np.where(is_leaf, -1, new_id[right[kept]]),
                first=first, count=count, prims=prims)
-
-
-def _ragged_arange(counts: np.ndarray) -> np.ndarray:
-    ends = np.cumsum(counts)
-    return np.arange(ends[-1] if len(ends) else 0) - np.repeat(ends - counts, counts)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .bvh import Bvh
+from .bvh import Bvh, ragged_arange
 
 
 @dataclass
@@ -98,7 +98,7 @@ def validate(bvh: Bvh, boxes: np.ndarray, tight: bool = True) -> Verdict:
     expect_hi = np.empty_like(bvh.hi)
     leaf_ids = np.flatnonzero(leaf)
     owner = np.repeat(leaf_ids, bvh.count[leaf_ids])
-    ranges = np.repeat(bvh.first[leaf_ids], bvh.count[leaf_ids]) + _ragged_arange(bvh.count[leaf_ids])
+    ranges = np.repeat(bvh.first[leaf_ids], bvh.count[leaf_ids]) + ragged_arange(bvh.count[leaf_ids])
     prim_lo, prim_hi = boxes[bvh.prims[ranges], 0], boxes[bvh.prims[ranges], 1]
     expect_lo[leaf_ids] = np.inf
     expect_hi[leaf_ids] = -np.inf
@@ -117,9 +117,3 @@ def validate(bvh: Bvh, boxes: np.ndarray, tight: bool = True) -> Verdict:
         if np.any(slack):
             v.errors.append(f"node {_first(slack)} box is not the exact union of what it holds")
     return v
-
-
-def _ragged_arange(counts: np.ndarray) -> np.ndarray:
-    """[0..c0), [0..c1), ... concatenated."""
-    ends = np.cumsum(counts)
-    return np.arange(ends[-1] if len(ends) else 0) - np.repeat(ends - counts, counts)
