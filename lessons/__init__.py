@@ -23,7 +23,7 @@ class Exercise:
     """One step the learner writes: the function's name in the template and what it replaces."""
 
     function: str   # the name the template defines, e.g. "nearest_neighbour"
-    step: str       # the pipeline step it replaces (a field of lessons.pipeline.Steps)
+    step: str       # the pipeline step it replaces (a field of ploc.lessons.pipeline.Steps)
     solution: str   # file name in lessons/solutions/
     summary: str
 
@@ -81,7 +81,7 @@ LESSONS = (
 
 
 def get(number: int) -> Lesson:
-    from reference.errors import PlocError
+    from ploc.reference.spec.errors import PlocError
 
     for lesson in LESSONS:
         if lesson.number == number:

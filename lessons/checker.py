@@ -3,7 +3,7 @@
 For each check case (a scene and a Config chosen to exercise the step: window edges, both tie
 rules, ties everywhere, every leaf policy), the reference's trace is recorded by the sequential
 specification, the learner's by lessons/pipeline.py with one step replaced; the two traces are
-compared with reference.compare.compare_traces, so "matches" means the same run bit for bit and
+compared with ploc.reference.spec.compare.compare_traces, so "matches" means the same run bit for bit and
 a mismatch names the first differing iteration, step and cluster (or node). A function the
 pipeline cannot continue from (see pipeline.StepError), one that raises, or a template not yet
 filled in, gets a message that says so and where, and the iterations recorded until then are
@@ -18,15 +18,17 @@ from pathlib import Path
 
 import numpy as np
 
-from reference import Config, build, load_scene
-from reference.build import primitive_boxes
-from reference.compare import STEP_OF_FIELD, Divergence, compare_traces
-from reference.errors import PlocError
-from reference.geometry import frame_scale
-from reference.sequential import distance, tie_key
-from reference.trace import ITERATION_FIELDS, Trace, TraceRecorder
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.spec.compare import STEP_OF_FIELD, Divergence, compare_traces
+from ploc.reference.spec.errors import PlocError
+from ploc.reference.spec.geometry import frame_scale
+from ploc.reference.spec.sequential import distance, tie_key
+from ploc.reference.spec.trace import ITERATION_FIELDS, Trace, TraceRecorder
 
-from . import get, load_module, pipeline
+from ploc.lessons import get, load_module
+from ploc.lessons import pipeline
 
 
 @dataclass(frozen=True)
@@ -144,7 +146,7 @@ def check_case(case: Case, steps: pipeline.Steps, path: Path) -> CaseResult:
         return _stopped(case, reference, progress, f"the pipeline cannot continue: {e}", e)
     except Exception as e:  # the learner's code raised: show their line, then what still matched
         return _stopped(case, reference, progress, f"your function raised {_describe(e, path)}", e)
-    mine = recorder.finish("lesson", reference.config, output.bvh)
+    mine = recorder.finish("lesson", ploc.reference.spec.config, output.bvh)
     divergence = compare_traces(reference, mine)
     if divergence is None:
         return CaseResult(case, True, f"same trace ({reference.iterations} iterations, digest {reference.meta['digest'][:12]})")
@@ -170,8 +172,8 @@ def _stopped(case: Case, reference: Trace, progress: pipeline.Progress, why: str
 def first_difference_in_prefix(reference: Trace, rows: list[dict]) -> Divergence | None:
     """The first difference between the iterations a stopped run recorded and the reference's."""
     for k, row in enumerate(rows):
-        if k >= reference.iterations:
-            return Divergence("iterations", "count", None, k, reference.iterations, f"more than {k}")
+        if k >= ploc.reference.iterations:
+            return Divergence("iterations", "count", None, k, ploc.reference.iterations, f"more than {k}")
         expected = reference.iteration(k)
         for f in ITERATION_FIELDS:
             if f not in row:
@@ -240,12 +242,12 @@ def _describe(e: BaseException, path: Path) -> str:
 
 
 def _relative(p: Path | None) -> str:
-    from . import ROOT
+    from ploc.lessons import ROOT
 
     return str(p.relative_to(ROOT.parent)) if p else "?"
 
 
 def _with_exercises():
-    from . import LESSONS
+    from ploc.lessons import LESSONS
 
     return [x for x in LESSONS if x.exercise]

@@ -22,11 +22,11 @@ from typing import Callable
 
 import numpy as np
 
-from reference.geometry import F32, frame_exponent, frame_scale, surface_area_xyz, to_frame
-from reference.result import BuildOutput, binary_bvh
-from reference.sequential import distance, morton_codes, tie_key, union
-from reference.trace import STATE_INTERIOR, STATE_INVALID, STATE_LEAF
-from reference.bvh import Bvh
+from ploc.reference.spec.geometry import F32, frame_exponent, frame_scale, surface_area_xyz, to_frame
+from ploc.reference.spec.result import BuildOutput, binary_bvh
+from ploc.reference.spec.sequential import distance, morton_codes, tie_key, union
+from ploc.reference.spec.trace import STATE_INTERIOR, STATE_INVALID, STATE_LEAF
+from ploc.reference.spec.bvh import Bvh
 
 INF = F32(np.inf)
 
@@ -146,7 +146,7 @@ class Progress:
 
 
 def build(boxes: np.ndarray, config, steps: Steps = Steps(), record=None, progress: Progress | None = None) -> BuildOutput:
-    """reference.sequential.build_sequential with `steps` in place of the reference's steps."""
+    """ploc.reference.spec.sequential.build_sequential with `steps` in place of the reference's steps."""
     progress = progress if progress is not None else Progress()
     n = len(boxes)
     exponent = frame_exponent(boxes)
@@ -262,7 +262,7 @@ def _check_compaction(clusters, nn, new_node, merging, next_position, next_clust
 
 
 def collapse(binary: Bvh, scale, config, steps: Steps = Steps(), record=None) -> Bvh:
-    """reference.collapse.collapse_sequential with `steps.collapse_decision` deciding each node."""
+    """ploc.reference.spec.collapse.collapse_sequential with `steps.collapse_decision` deciding each node."""
     m = binary.node_count
     c_t, c_i, max_leaf = F32(config.c_t), F32(config.c_i), config.max_leaf_size
     left, right = binary.left.tolist(), binary.right.tolist()

@@ -13,8 +13,9 @@ import os
 import numpy as np
 import pytest
 
-from reference import Config, build, load_scene
-from reference.scenes import shared_scenes_dir
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.tools.scenes import shared_scenes_dir
 
 STRICT = os.environ.get("PLOC_STRICT") == "1"
 
@@ -52,7 +53,7 @@ def cached_build(spec: str, impl: str, radius: int, ties: str, leaves: str, reco
 def execution_params(include_sequential: bool = True) -> list:
     """The registered PLOC executions as pytest params; GPU ones carry the `gpu` mark, so strict
     mode lets them skip where no CUDA device exists, and only them."""
-    from reference import executions
+    from ploc.reference.tools import executions
 
     params = []
     for name in executions.names():
@@ -65,7 +66,7 @@ def execution_params(include_sequential: bool = True) -> list:
 
 def require_execution(name: str) -> None:
     """Skip (with the probe's reason) when an execution cannot run here."""
-    from reference import executions
+    from ploc.reference.tools import executions
 
     reason = executions.get(name).unavailable()
     if reason:

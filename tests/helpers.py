@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from reference.compare import compare_traces
-from reference.validate import validate
+from ploc.reference.spec.compare import compare_traces
+from ploc.reference.spec.validate import validate
 
 
 def assert_same_run(expected, actual, label: str = "") -> None:

@@ -12,13 +12,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference import Config, ConfigError, build, executions
-from reference.baselines.exact import build_exact
-from reference.baselines.lbvh import build_lbvh, common_prefix
-from reference.baselines.sweep import build_sweep
-from reference.baselines.tree import canonical_binary
-from reference.geometry import F32, centroid, frame_exponent, frame_scale, surface_area_xyz
-from reference.vectorized import morton_codes
+from ploc.reference import Config, ConfigError
+from ploc.reference import build
+from ploc.reference.tools import executions
+from ploc.reference.tools.baselines.exact import build_exact
+from ploc.reference.tools.baselines.lbvh import build_lbvh, common_prefix
+from ploc.reference.tools.baselines.sweep import build_sweep
+from ploc.reference.tools.baselines.tree import canonical_binary
+from ploc.reference.spec.geometry import F32, centroid, frame_exponent, frame_scale, surface_area_xyz
+from ploc.reference.spec.vectorized import morton_codes
 from tests.conftest import cached_build, scene
 from tests.helpers import assert_valid
 
@@ -74,7 +76,7 @@ def test_exact_valid_on_teapot():
 
 
 def test_exact_refuses_large_scenes():
-    from reference.baselines.exact import MAX_PRIMITIVES
+    from ploc.reference.tools.baselines.exact import MAX_PRIMITIVES
 
     with pytest.raises(ConfigError, match="O\\(n\\^2\\)"):
         build_exact(random_boxes(0, MAX_PRIMITIVES + 1), Config())
@@ -258,7 +260,7 @@ def test_narrow_window_is_only_an_approximation():
 def test_build_cli_runs_every_baseline(capsys):
     import json
 
-    from reference.cli.main import main
+    from ploc.reference.cli.main import main
 
     for impl in ("lbvh", "sweep", "exact"):
         assert main(["build", "builtin:city", "--impl", impl, "--leaves", "adaptive", "--json"]) == 0

@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from reference.bench.engine import pareto_front
-from reference.bench.report import checks
-from reference.cli.main import main
+from ploc.reference.tools.bench.engine import pareto_front
+from ploc.reference.tools.bench.report import checks
+from ploc.reference.cli.main import main
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +68,7 @@ def test_quick_bench_writes_plots(quick_run):
 def test_table_lists_every_measured_method(quick_run):
     from rich.console import Console
 
-    from reference.bench.report import tables
+    from ploc.reference.tools.bench.report import tables
 
     _, summary, _ = quick_run
     console = Console(width=200, record=True)

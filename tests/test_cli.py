@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reference.cli.main import main
+from ploc.reference.cli.main import main
 
 REQUIRED = {"impl", "primitives", "radius", "ties", "leaves", "morton_bits", "iterations", "nodes", "leaf_count",
             "sah_cost", "digest", "valid", "build_seconds", "plan"}

@@ -10,13 +10,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference import Config, build
-from reference.compare import compare_traces
+from ploc.reference import Config
+from ploc.reference import build
+from ploc.reference.spec.compare import compare_traces
 from tests.conftest import cached_build, require_execution, scene
 
 
 def test_cuda_module_is_compiled_and_says_why_it_cannot_run():
-    from gpu.cuda import native
+    from ploc.gpu.cuda import native
 
     module = native._load("_ploc_cuda")  # ImportError here: the nvcc build did not happen
     assert module.backend == "cuda"
@@ -30,7 +31,7 @@ def test_cuda_module_is_compiled_and_says_why_it_cannot_run():
 @pytest.fixture(scope="module")
 def cuda():
     require_execution("cuda")
-    from gpu.cuda import native
+    from ploc.gpu.cuda import native
 
     return native
 
@@ -86,7 +87,7 @@ def test_tiny_scenes(cuda):
 
 @pytest.mark.gpu
 def test_rays_same_as_native(cuda):
-    from reference.metrics.rays import ray_set
+    from ploc.reference.tools.metrics.rays import ray_set
 
     triangles = scene("shared:bunny").primitives
     bvh = cached_build("shared:bunny", "native", 14, "robust", "adaptive", record=False).bvh

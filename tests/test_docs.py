@@ -127,7 +127,7 @@ def test_nothing_is_fetched_from_the_web(site):
 
 def test_generated_code_and_references_are_current(site):
     """The CLI reference lists every subcommand the parser has; API pages have content."""
-    from reference.cli.main import parser
+    from ploc.reference.cli.main import parser
 
     cli = (site / "reference" / "cli" / "index.html").read_text()
     import argparse
@@ -138,7 +138,7 @@ def test_generated_code_and_references_are_current(site):
         assert f"ploc {name}" in cli, f"the CLI reference lacks `ploc {name}`"
     assert "ploc lesson check" in cli
     api = (site / "reference" / "api-reference" / "index.html").read_text()
-    for name in ("reference.config", "reference.sequential", "compare_traces", "Config"):
+    for name in ("ploc.reference.spec.config", "ploc.reference.spec.sequential", "compare_traces", "Config"):
         assert name in api, f"the API reference lacks {name}"
     lesson6 = (site / "lessons" / "06_gpu_versions" / "index.html").read_text()
     assert "pack_key" in lesson6 and "gpu/cuda/include/ploc/block/window.h" in lesson6
@@ -241,7 +241,7 @@ def test_commands_named_in_the_prose_exist():
     """Every `ploc COMMAND` the lessons and pages mention is a real subcommand of the parser."""
     import argparse
 
-    from reference.cli.main import parser
+    from ploc.reference.cli.main import parser
 
     commands = set(next(a for a in parser()._actions if isinstance(a, argparse._SubParsersAction)).choices)
     own = ("index.md", "quickstart.md", "executions.md", "contributing.md", "lessons/index.md")

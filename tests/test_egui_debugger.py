@@ -20,11 +20,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reference.cli import debug
-from reference.cli.main import main
-from reference.compare import compare_traces
-from reference.errors import PlocError
-from reference.trace import Trace
+from ploc.reference.cli import debug
+from ploc.reference.cli.main import main
+from ploc.reference.spec.compare import compare_traces
+from ploc.reference.spec.errors import PlocError
+from ploc.reference.spec.trace import Trace
 
 from conftest import scene
 
@@ -42,7 +42,8 @@ def binary() -> Path:
 
 @pytest.fixture(scope="module")
 def teaching(tmp_path_factory) -> Path:
-    from reference import Config, build
+    from ploc.reference import Config
+    from ploc.reference import build
 
     path = tmp_path_factory.mktemp("egui") / "teaching.trace"
     build(scene("builtin:teaching"), Config(leaves="adaptive"), impl="vectorized", record=True).trace.save(path)
@@ -70,7 +71,8 @@ def test_ploc_debug_check_opens_the_trace(binary, teaching, capfd):
 
 def test_ploc_debug_diffs_two_traces(binary, teaching, tmp_path, capfd):
     other = tmp_path / "r2.trace"
-    from reference import Config, build
+    from ploc.reference import Config
+    from ploc.reference import build
 
     build(scene("builtin:teaching"), Config(leaves="adaptive", radius=2), impl="vectorized", record=True).trace.save(other)
     assert main(["debug", str(teaching), str(other), "--check", "--no-build"]) == 1

@@ -45,9 +45,9 @@ def test_same_digest_every_run(impl):
 
 def test_binary_tree_is_collapse_with_leaf_size_one():
     """Skipping the collapse for leaves=1 must equal running it with a cap of one primitive."""
-    from reference.collapse import collapse_sequential, collapse_vectorized, height_batches
-    from reference.config import Config
-    from reference.geometry import frame_scale
+    from ploc.reference.spec.collapse import collapse_sequential, collapse_vectorized, height_batches
+    from ploc.reference.spec.config import Config
+    from ploc.reference.spec.geometry import frame_scale
 
     result = cached_build("builtin:city", "vectorized", 14, "robust", "1")
     binary = result.output.binary
@@ -59,8 +59,8 @@ def test_binary_tree_is_collapse_with_leaf_size_one():
 
 def test_height_batches_collapse_equals_build_batches():
     """The generic batching (by height) gives the same collapse as the build's own iteration batches."""
-    from reference.collapse import collapse_vectorized, height_batches
-    from reference.geometry import frame_scale
+    from ploc.reference.spec.collapse import collapse_vectorized, height_batches
+    from ploc.reference.spec.geometry import frame_scale
 
     result = cached_build("builtin:room", "vectorized", 14, "robust", "adaptive")
     binary = result.output.binary

@@ -18,9 +18,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from gpu.gl import iterations
-from reference import Config, build, validate
-from reference.errors import ConfigError, SceneError
+from ploc.gpu.gl import iterations
+from ploc.reference import Config
+from ploc.reference import build
+from ploc.reference.spec import validate
+from ploc.reference.spec.errors import ConfigError, SceneError
 from tests.conftest import cached_build, scene
 from tests.helpers import assert_same_run, assert_valid
 
@@ -185,7 +187,7 @@ def test_growing_radius_schedule(schedule_radius, ties, leaves):
 
 def test_fields_added_to_config_later_are_refused_unless_default():
     """A field GL does not know (a future Config) runs at its default and is refused otherwise."""
-    from gpu.gl.build import build_gl
+    from ploc.gpu.gl.build import build_gl
 
     later = dataclasses.make_dataclass("LaterConfig", [("future_knob", int, dataclasses.field(default=0)),
                                                        ("other_knob", str, dataclasses.field(default="off"))],
@@ -197,7 +199,7 @@ def test_fields_added_to_config_later_are_refused_unless_default():
 
 
 def test_empty_input_is_refused():
-    from gpu.gl.build import build_gl
+    from ploc.gpu.gl.build import build_gl
 
     with pytest.raises(SceneError, match="at least one primitive"):
         build_gl(np.zeros((0, 2, 3), np.float32), Config())

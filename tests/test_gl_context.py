@@ -18,14 +18,15 @@ from pathlib import Path
 
 import pytest
 
-from gpu.gl import programs
-from gpu.gl.context import describe, get_context, unavailable
-from gpu.gl.iterations import SHARED_RADII
-from reference import Config, build, load_scene
-from reference.errors import ConfigError
+from ploc.gpu.gl import programs
+from ploc.gpu.gl.context import describe, get_context, unavailable
+from ploc.gpu.gl.iterations import SHARED_RADII
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.spec.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
-PROBE = "from gpu.gl.context import unavailable; print(unavailable())"
+PROBE = "from ploc.gpu.gl.context import unavailable; print(unavailable())"
 
 
 def child(code: str, **env) -> subprocess.CompletedProcess:
@@ -56,21 +57,21 @@ def test_an_old_gl_version_is_named():
 
 
 def test_the_cli_reports_an_unavailable_gl_as_an_error():
-    out = subprocess.run([sys.executable, "-m", "reference.cli.main", "build", "builtin:teaching", "--impl", "gl"],
+    out = subprocess.run([sys.executable, "-m", "ploc.reference.cli.main", "build", "builtin:teaching", "--impl", "gl"],
                          capture_output=True, text=True, timeout=120, cwd=ROOT,
                          env={**os.environ, "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/vendor.json"})
     assert out.returncode == 2 and "no OpenGL context through EGL" in out.stderr + out.stdout
 
 
 def test_unknown_backend_is_refused():
-    from gpu.gl.context import backend_from_env
+    from ploc.gpu.gl.context import backend_from_env
 
     with pytest.raises(ConfigError, match="PLOC_GL_BACKEND must be one of egl, x11"):
         backend_from_env("wayland")
 
 
 def test_ploc_build_impl_gl_gives_the_reference_digest():
-    out = subprocess.run([sys.executable, "-m", "reference.cli.main", "build", "builtin:city", "--impl", "gl",
+    out = subprocess.run([sys.executable, "-m", "ploc.reference.cli.main", "build", "builtin:city", "--impl", "gl",
                           "--leaves", "adaptive", "--json"], capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
@@ -91,7 +92,7 @@ def test_x11_backend_on_a_virtual_display():
         with os.fdopen(read) as f:
             display = f.readline().strip()
         assert display, "Xvfb did not report its display"
-        code = ("from reference import build, load_scene, Config; from gpu.gl.context import get_context, describe;"
+        code = ("from reference import build, load_scene, Config; from ploc.gpu.gl.context import get_context, describe;"
                 "r = build(load_scene('builtin:teaching'), Config(leaves='adaptive'), impl='gl');"
                 "print(r.digest, describe(get_context())['gl'])")
         out = child(code, PLOC_GL_BACKEND="x11", DISPLAY=f":{display}")
@@ -175,7 +176,7 @@ def test_every_shader_compiles_within_core_gl_43_limits(name, defines):
 def test_the_driver_keeps_subnormal_floats():
     """Bit exactness on tiny coordinates needs them (llvmpipe keeps them; a driver that flushes
     them fails here, and tests/test_gl.py::test_subnormal_frame_coordinates shows the effect)."""
-    from gpu.gl.context import denormals_preserved
+    from ploc.gpu.gl.context import denormals_preserved
 
     assert denormals_preserved(get_context())
 
@@ -183,8 +184,9 @@ def test_the_driver_keeps_subnormal_floats():
 def test_context_survives_a_pyvista_render():
     """VTK's EGL render window terminates the EGL display it shares with our context; the next
     build must notice and make a new context instead of failing with 'cannot create buffer'."""
-    from reference import Config, build, load_scene
-    from viz.pyvista3d import render_png
+    from ploc.reference import Config, load_scene
+    from ploc.reference import build
+    from ploc.viz.pyvista3d import render_png
 
     scene = load_scene("builtin:teaching")
     first = build(scene, Config(), impl="gl")

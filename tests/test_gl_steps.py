@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gpu.gl.build import device_for
-from gpu.gl.context import get_context
-from gpu.gl.scan import Scan
-from gpu.gl.sort import radix_sort
+from ploc.gpu.gl.build import device_for
+from ploc.gpu.gl.context import get_context
+from ploc.gpu.gl.scan import Scan
+from ploc.gpu.gl.sort import radix_sort
 
 
 @pytest.fixture

@@ -20,17 +20,19 @@ import re
 import numpy as np
 import pytest
 
-import lessons
-from lessons import LESSONS, pipeline
-from lessons.checker import CASES, check
-from reference import Config, build, load_scene
-from reference.build import primitive_boxes
-from reference.cli.main import main as ploc
-from reference.compare import compare_traces
-from reference.trace import TraceRecorder
+from ploc.lessons import ROOT as LESSONS_ROOT
+from ploc.lessons import LESSONS
+from ploc.lessons import pipeline
+from ploc.lessons.checker import CASES, check
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.cli.main import main as ploc
+from ploc.reference.spec.compare import compare_traces
+from ploc.reference.spec.trace import TraceRecorder
 
 EXERCISES = [x for x in LESSONS if x.exercise]
-WRONG = lessons.ROOT / "solutions" / "wrong"
+WRONG = LESSONS_ROOT / "solutions" / "wrong"
 
 # What the checker must report first for each deliberately wrong solution: (case scene, text).
 FIRST_DIFFERENCE = {
@@ -60,7 +62,7 @@ def test_lesson_page_includes_what_exists(lesson):
     for path, section in re.findall(r'--8<-- "([^":]+)(?::([\w-]+))?"', text):
         if path.startswith("docs/generated/"):
             continue  # written by the docs build step; tests/test_docs.py builds them
-        source = lessons.ROOT.parent / path
+        source = LESSONS_ROOT.parent / path
         assert source.is_file(), f"{lesson.page.name} includes {path}, which does not exist"
         if section:
             assert f"--8<-- [start:{section}]" in source.read_text(), f"{path} has no section {section}"

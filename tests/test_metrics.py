@@ -10,16 +10,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference import Bvh, Config, ConfigError, build, embree
-from reference.bvh import sah_cost
-from reference.geometry import frame_scale, surface_area_xyz
-from reference.metrics.agreement import agreement
-from reference.metrics.rays import camera_rays, ray_set, scene_box
-from reference.metrics.sah import PAPER, parse_constants, sah_report
-from reference.metrics.traversal import backend, ray_cost, trace_rays
-from reference.metrics.triangle import intersect, shear
-from reference.metrics.window import window_error
-from reference.validate import validate
+from ploc.reference import Bvh, Config, ConfigError
+from ploc.reference import build
+from ploc.reference.tools import embree
+from ploc.reference.spec.bvh import sah_cost
+from ploc.reference.spec.geometry import frame_scale, surface_area_xyz
+from ploc.reference.tools.metrics.agreement import agreement
+from ploc.reference.tools.metrics.rays import camera_rays, ray_set, scene_box
+from ploc.reference.tools.metrics.sah import PAPER, parse_constants, sah_report
+from ploc.reference.tools.metrics.traversal import backend, ray_cost, trace_rays
+from ploc.reference.tools.metrics.triangle import intersect, shear
+from ploc.reference.tools.metrics.window import window_error
+from ploc.reference.spec.validate import validate
 from tests.conftest import cached_build, scene
 
 SHARED = ["shared:teapot", "shared:bunny", "shared:sponza_dabrovic", "shared:dream_apartment",

@@ -14,11 +14,12 @@ import subprocess
 import numpy as np
 import pytest
 
-from reference import Config, build
-from reference.compare import compare_traces
-from reference.errors import ConfigError, SceneError
-from reference.scenes import check_primitives
-from reference.trace import TraceRecorder
+from ploc.reference import Config
+from ploc.reference import build
+from ploc.reference.spec.compare import compare_traces
+from ploc.reference.spec.errors import ConfigError, SceneError
+from ploc.reference.tools.scenes import check_primitives
+from ploc.reference.spec.trace import TraceRecorder
 from tests.conftest import cached_build, require_execution, scene
 from tests.helpers import assert_same_run
 
@@ -28,7 +29,7 @@ pytestmark = pytest.mark.xdist_group("native")
 @pytest.fixture(scope="module")
 def native():
     require_execution("native")
-    from gpu.cuda import native as module
+    from ploc.gpu.cuda import native as module
 
     return module
 

@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference import Config
-from reference.metrics.agreement import agreement
-from reference.metrics.rays import ray_set, scene_box, random_rays
-from reference.metrics.traversal import trace_rays as numpy_trace_rays
+from ploc.reference import Config
+from ploc.reference.tools.metrics.agreement import agreement
+from ploc.reference.tools.metrics.rays import ray_set, scene_box, random_rays
+from ploc.reference.tools.metrics.traversal import trace_rays as numpy_trace_rays
 from tests.conftest import cached_build, require_execution, scene
 
 pytestmark = pytest.mark.xdist_group("native")
@@ -22,7 +22,7 @@ pytestmark = pytest.mark.xdist_group("native")
 @pytest.fixture(scope="module")
 def native():
     require_execution("native")
-    from gpu.cuda import native as module
+    from ploc.gpu.cuda import native as module
 
     return module
 
@@ -43,7 +43,7 @@ def test_same_hits_and_counts_as_numpy_traversal(native, spec, leaves):
 
 @pytest.mark.parametrize("spec", ["shared:teapot", "shared:bunny"])
 def test_agrees_with_embree(native, spec):
-    from reference import embree
+    from ploc.reference.tools import embree
 
     assert embree.unavailable() is None, embree.unavailable()
     triangles = scene(spec).primitives
@@ -84,7 +84,8 @@ def test_bad_rays_are_rejected(native):
 
 def test_deeper_than_the_stack_is_an_error(native):
     """The paper rule on copies of one triangle makes a chain as deep as the scene."""
-    from reference import build, load_scene
+    from ploc.reference import load_scene
+    from ploc.reference import build
 
     s = load_scene("builtin:copies:n=400")
     bvh = build(s, Config(ties="paper", radius=1), impl="native").bvh

@@ -10,9 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference import Config, build
+from ploc.reference import Config
+from ploc.reference import build
 from tests.conftest import execution_params, require_execution
-from reference.geometry import frame_scale, surface_area
+from ploc.reference.spec.geometry import frame_scale, surface_area
 
 
 def random_boxes(rng, n, grid=False):

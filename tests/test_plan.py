@@ -9,14 +9,16 @@ import json
 import numpy as np
 import pytest
 
-from reference import Config, build, executions, load_scene
-from reference import morton
-from reference.build import primitive_boxes
-from reference.cli.main import main
-from reference.errors import ConfigError
-from reference.plan import CROWDED_FRACTION, SEQUENTIAL_BELOW, make_plan
-from reference.stress.cases import get_case
-from reference.stress.plan_bench import _outlier_scene
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.tools import executions
+from ploc.reference.spec import morton
+from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.cli.main import main
+from ploc.reference.spec.errors import ConfigError
+from ploc.reference.tools.plan import CROWDED_FRACTION, SEQUENTIAL_BELOW, make_plan
+from ploc.reference.tools.stress.cases import get_case
+from ploc.reference.tools.stress.plan_bench import _outlier_scene
 from tests.conftest import execution_params, require_execution, scene
 
 
@@ -91,7 +93,7 @@ def test_auto_falls_back_when_the_fastest_refuses_the_config(monkeypatch):
     """native does not implement every option yet: auto must not pick it for one it refuses."""
     if not _native_here():
         pytest.skip("the native execution is not available here")
-    from reference import plan as plan_module
+    from ploc.reference.tools import plan as plan_module
 
     monkeypatch.setattr(plan_module, "_refusal", lambda name, config: "refused for the test")
     chosen = make_plan(random_boxes(500), Config())

@@ -8,8 +8,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from reference import Config, build, executions, validate
-from reference.compare import compare_traces
+from ploc.reference import Config
+from ploc.reference import build
+from ploc.reference.tools import executions
+from ploc.reference.spec import validate
+from ploc.reference.spec.compare import compare_traces
 
 coordinate = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, width=32)
 # Small integers produce duplicates, shared faces and ties; floats produce everything else.
@@ -38,8 +41,8 @@ def test_valid_deterministic_and_equivalent(primitives, config):
             if executions.get(impl).unavailable() is None}
     reference = runs["sequential"]
     boxes = primitives if primitives.shape[1] == 2 else np.stack([primitives.min(1), primitives.max(1)], 1)
-    assert validate(reference.bvh, boxes).valid
-    assert build(primitives, config, impl="sequential").digest == reference.digest
+    assert validate(ploc.reference.spec.bvh, boxes).valid
+    assert build(primitives, config, impl="sequential").digest == ploc.reference.digest
     for impl, result in runs.items():
-        divergence = compare_traces(reference.trace, result.trace)
+        divergence = compare_traces(ploc.reference.spec.trace, result.trace)
         assert divergence is None, f"{impl}: {divergence}"

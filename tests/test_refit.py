@@ -9,11 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from reference import Config, build, validate
-from reference.build import primitive_boxes
-from reference.cli.main import main
-from reference.errors import SceneError
-from reference.refit import build_animation, deformed, interior_levels, load_animation, refit
+from ploc.reference import Config
+from ploc.reference import build
+from ploc.reference.spec import validate
+from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.cli.main import main
+from ploc.reference.spec.errors import SceneError
+from ploc.reference.tools.refit import build_animation, deformed, interior_levels, load_animation, refit
 from tests.conftest import scene
 
 

@@ -16,8 +16,8 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from reference.errors import SceneError
-from reference.scenes import (
+from ploc.reference.spec.errors import SceneError
+from ploc.reference.tools.scenes import (
     DEFAULT_SCENE,
     Scene,
     builtin_names,

@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from reference import Config, build, load_scene, validate
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.spec import validate
 from tests.conftest import execution_params, require_execution
 
 

@@ -9,8 +9,9 @@ import zipfile
 import numpy as np
 import pytest
 
-from reference import Config, Trace, TraceError, build, load_scene
-from reference.compare import compare_traces
+from ploc.reference import Config, Trace, TraceError, load_scene
+from ploc.reference import build
+from ploc.reference.spec.compare import compare_traces
 
 
 @pytest.fixture(scope="module")

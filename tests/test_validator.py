@@ -5,8 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference import Config, build, load_scene, validate
-from reference.bvh import Bvh
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.spec import validate
+from ploc.reference.spec.bvh import Bvh
 
 
 @pytest.fixture(scope="module")

@@ -12,8 +12,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference import Config, build, morton
-from reference.config import GROW_WARMUP
+from ploc.reference import Config
+from ploc.reference import build
+from ploc.reference.spec import morton
+from ploc.reference.spec.config import GROW_WARMUP
 from tests.conftest import scene
 from tests.helpers import assert_same_run, assert_valid
 
@@ -70,7 +72,7 @@ def test_grow_schedule_searches_narrow_windows_first():
 
 
 def test_bad_values_are_refused():
-    from reference import ConfigError
+    from ploc.reference import ConfigError
 
     with pytest.raises(ConfigError, match="radius_schedule"):
         Config(radius_schedule="shrink")

@@ -18,10 +18,10 @@ from matplotlib.collections import LineCollection, PolyCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from conftest import cached_build  # noqa: E402
-from reference.errors import TraceError  # noqa: E402
-from viz import views as viewlib  # noqa: E402
-from viz.steps import Step, describe, parse, steps  # noqa: E402
-from viz.tracedata import data  # noqa: E402
+from ploc.reference.spec.errors import TraceError  # noqa: E402
+from ploc.viz import views as viewlib
+from ploc.viz.steps import Step, describe, parse, steps  # noqa: E402
+from ploc.viz.tracedata import data  # noqa: E402
 
 SCENES = ["builtin:teaching", "builtin:city", "builtin:copies:n=64", "shared:teapot"]
 

@@ -10,9 +10,9 @@ import pytest
 from PIL import Image
 
 from conftest import cached_build
-from reference.cli.main import main
-from viz import pyvista3d
-from viz.steps import steps
+from ploc.reference.cli.main import main
+from ploc.viz import pyvista3d
+from ploc.viz.steps import steps
 
 
 def trace_of(spec):

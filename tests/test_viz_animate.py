@@ -12,9 +12,9 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from conftest import cached_build  # noqa: E402
-from reference.cli.main import main  # noqa: E402
-from viz.animate import count_frames, frame_steps  # noqa: E402
-from viz.steps import Step, steps  # noqa: E402
+from ploc.reference.cli.main import main  # noqa: E402
+from ploc.viz.animate import count_frames, frame_steps  # noqa: E402
+from ploc.viz.steps import Step, steps  # noqa: E402
 
 
 @pytest.fixture(scope="module")

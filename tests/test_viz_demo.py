@@ -7,9 +7,9 @@ import re
 import numpy as np
 from PIL import Image
 
-from reference.cli.main import main
-from reference.trace import Trace
-from viz.animate import count_frames, frame_steps
+from ploc.reference.cli.main import main
+from ploc.reference.spec.trace import Trace
+from ploc.viz.animate import count_frames, frame_steps
 
 
 def test_demo_writes_the_animation_and_the_3d_picture(tmp_path, capsys):

@@ -22,8 +22,8 @@ import pytest  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from conftest import cached_build  # noqa: E402
-from viz.steps import Step  # noqa: E402
-from viz.views import save_step  # noqa: E402
+from ploc.viz.steps import Step  # noqa: E402
+from ploc.viz.views import save_step  # noqa: E402
 
 SNAPSHOTS = Path(__file__).with_name("snapshots")
 UPDATE = os.environ.get("PLOC_UPDATE_SNAPSHOTS") == "1"

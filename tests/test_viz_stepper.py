@@ -12,11 +12,11 @@ import pytest  # noqa: E402
 from matplotlib.backend_bases import KeyEvent, MouseEvent  # noqa: E402
 
 from conftest import cached_build  # noqa: E402
-from reference.cli.main import main  # noqa: E402
-from viz import notebook  # noqa: E402
-from viz.stepper import Stepper  # noqa: E402
-from viz.steps import Step, describe  # noqa: E402
-from viz.tracedata import data  # noqa: E402
+from ploc.reference.cli.main import main  # noqa: E402
+from ploc.viz import notebook
+from ploc.viz.stepper import Stepper  # noqa: E402
+from ploc.viz.steps import Step, describe  # noqa: E402
+from ploc.viz.tracedata import data  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -13,6 +13,6 @@
 
 def view(trace, *args, **kwargs):
     """Step through a trace (a Trace or a path) in Jupyter or a window; see viz/notebook.py."""
-    from .notebook import view as _view
+    from ploc.viz.notebook import view as _view
 
     return _view(trace, *args, **kwargs)

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from reference.archive import atomic_path
-from reference.errors import PlocError
+from ploc.reference.spec.archive import atomic_path
+from ploc.reference.spec.errors import PlocError
 
-from . import views as viewlib
-from .steps import Step, steps
+from ploc.viz import views as viewlib
+from ploc.viz.steps import Step, steps
 
 FORMATS = (".gif", ".mp4")
 

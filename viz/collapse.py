@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import style
+from ploc.viz import style
 
 STATES = ((2, "becomes a leaf", style.LEAF), (1, "stays interior", style.INTERIOR),
           (0, "inside a leaf: removed", style.INVALID))

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import style
-from .steps import as_step, iteration_shown
+from ploc.viz import style
+from ploc.viz.steps import as_step, iteration_shown
 
 WINDOW = 16
 

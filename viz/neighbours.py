@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import style
-from .scene2d import draw_boxes
-from .steps import as_step, iteration_shown
-from .tracedata import data
+from ploc.viz import style
+from ploc.viz.scene2d import draw_boxes
+from ploc.viz.steps import as_step, iteration_shown
+from ploc.viz.tracedata import data
 
 MAX_ARROWS = 3000  # beyond this many arrows a view draws an evenly spaced subset and says so
 MERGES_OUTLINED = 1500  # beyond this many merges the new nodes are filled, not outlined
@@ -53,7 +53,7 @@ def draw_search(ax, trace, step_or_iteration=0, cluster: int | None = None, axes
     it = trace.iteration(k)
     i = default_cluster(trace, k) if cluster is None else int(cluster)
     if not 0 <= i < len(ids):
-        from reference.errors import TraceError
+        from ploc.reference.spec.errors import TraceError
 
         raise TraceError(f"cluster slot {i} is out of range: iteration {k} has {len(ids)} clusters")
     js = window(trace, k, i)

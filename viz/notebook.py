@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .stepper import INTERACTIVE_VIEWS, Stepper
+from ploc.viz.stepper import INTERACTIVE_VIEWS, Stepper
 
 LIVE_BACKENDS = ("ipympl", "widget", "nbagg", "qt", "tk", "gtk", "wx", "macosx")
 
@@ -44,7 +44,7 @@ def view(trace, views=INTERACTIVE_VIEWS, step=0, **options):
 
     Live backend: the Stepper (its figure is the widget). Inline: an ipywidgets box with a
     `.stepper` attribute. Neither: the Stepper, showing `step`."""
-    from reference.trace import Trace
+    from ploc.reference.spec.trace import Trace
 
     if isinstance(trace, (str, Path)):
         trace = Trace.load(trace)

@@ -21,11 +21,11 @@ import os
 
 import numpy as np
 
-from reference.archive import atomic_path
-from reference.errors import PlocError
+from ploc.reference.spec.archive import atomic_path
+from ploc.reference.spec.errors import PlocError
 
-from .steps import iteration_shown
-from .tracedata import TreeLayout, data
+from ploc.viz.steps import iteration_shown
+from ploc.viz.tracedata import TreeLayout, data
 
 PANELS = ("clusters", "boxes", "leaves")
 GOLDEN = 0.6180339887498949
@@ -62,7 +62,7 @@ def mesh(trace, pv=None):
     if tris is not None:
         primitive = np.arange(len(tris))
     else:
-        from reference.scenes.builtin import box_triangles
+        from ploc.reference.tools.scenes.builtin import box_triangles
 
         d = data(trace)
         leaves = np.arange(trace.primitives - 1, 2 * trace.primitives - 1)
@@ -90,7 +90,7 @@ def boxes_polydata(lo: np.ndarray, hi: np.ndarray, pv=None):
 def add_clusters(plotter, trace, iteration: int | None = None, pv=None) -> dict:
     """The mesh, each primitive coloured by its cluster at the start of `iteration` (default: the
     middle one)."""
-    from .steps import Step
+    from ploc.viz.steps import Step
 
     pv = pv or _pyvista(True)
     if iteration is None:

@@ -18,12 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
-from reference.archive import atomic_path
-from reference.errors import PlocError
+from ploc.reference.spec.archive import atomic_path
+from ploc.reference.spec.errors import PlocError
 
-from .neighbours import _subsample
-from .steps import describe, steps
-from .tracedata import data
+from ploc.viz.neighbours import _subsample
+from ploc.viz.steps import describe, steps
+from ploc.viz.tracedata import data
 
 MAX_ITEMS = 20000
 MISSING = ("the rerun export needs the optional rerun-sdk package: pip install 'ploc-lab[rerun]' "

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import style
-from .steps import as_step
-from .tracedata import data
+from ploc.viz import style
+from ploc.viz.steps import as_step
+from ploc.viz.tracedata import data
 
 LABEL_LIMIT = 64  # number the points when there are at most this many
 

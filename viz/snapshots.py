@@ -27,7 +27,7 @@ def draw_clusters(ax, trace, iteration: int, axes=(0, 1)) -> int:
     """Draw the cluster boxes of one iteration, projected onto `axes`; returns how many were drawn."""
     from matplotlib.collections import PolyCollection
 
-    from .style import box_quads, morton_colours
+    from ploc.viz.style import box_quads, morton_colours
 
     lo, hi = cluster_boxes(trace, iteration)
     a, b = axes
@@ -52,7 +52,7 @@ def save_snapshots(trace, path, count: int = 4, axes=(0, 1)):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from reference.archive import atomic_path
+    from ploc.reference.spec.archive import atomic_path
 
     picks = snapshot_iterations(trace, count)
     fig, axs = plt.subplots(1, max(len(picks), 1), figsize=(3.2 * max(len(picks), 1), 3.4), squeeze=False)

@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from reference.errors import PlocError
+from ploc.reference.spec.errors import PlocError
 
-from . import views as viewlib
-from .steps import Step, parse, steps
-from .tracedata import data
+from ploc.viz import views as viewlib
+from ploc.viz.steps import Step, parse, steps
+from ploc.viz.tracedata import data
 
 HELP = ("→ ← step   ↑ ↓ iteration   PgUp PgDn ±10 iterations   Home End   "
         "click a cluster to search around it")
@@ -163,7 +163,7 @@ class Stepper:
             self.redraw()
 
     def _iteration(self) -> int | None:
-        from .steps import iteration_shown
+        from ploc.viz.steps import iteration_shown
 
         return iteration_shown(self.trace, self.step)
 

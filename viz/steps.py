@@ -23,7 +23,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from reference.errors import TraceError
+from ploc.reference.spec.errors import TraceError
 
 NAMES = ("morton", "sort", "search", "merge", "compaction", "collapse")
 ITERATION_STEPS = ("search", "merge", "compaction")

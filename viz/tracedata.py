@@ -18,7 +18,7 @@ import functools
 
 import numpy as np
 
-from reference.geometry import F32, frame_scale, surface_area
+from ploc.reference.spec.geometry import F32, frame_scale, surface_area
 
 
 class TraceData:

@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import inspect
 
-from reference.errors import TraceError
+from ploc.reference.spec.errors import TraceError
 
-from .collapse import draw_collapse
-from .compaction import draw_compaction
-from .neighbours import draw_merges, draw_neighbours, draw_search
-from .scene2d import draw_morton, draw_scene
-from .steps import Step, describe, steps
+from ploc.viz.collapse import draw_collapse
+from ploc.viz.compaction import draw_compaction
+from ploc.viz.neighbours import draw_merges, draw_neighbours, draw_search
+from ploc.viz.scene2d import draw_morton, draw_scene
+from ploc.viz.steps import Step, describe, steps
 
 VIEWS = {"scene": draw_scene, "morton": draw_morton, "search": draw_search, "neighbours": draw_neighbours,
          "merges": draw_merges, "compaction": draw_compaction, "collapse": draw_collapse}
@@ -83,7 +83,7 @@ def save_step(trace, step: Step, path, views=DEFAULT_VIEWS, dpi: int = 110, **op
     """A PNG of `views` at `step` (headless)."""
     from matplotlib.figure import Figure
 
-    from reference.archive import atomic_path
+    from ploc.reference.spec.archive import atomic_path
 
     fig = Figure(figsize=figure_size(len(views)))
     drawn = render(fig, trace, step, views, **options)

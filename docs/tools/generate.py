@@ -3,8 +3,8 @@
 Writes into docs/generated/ (gitignored), which the pages link to:
 
     lessons/NN.txt     what `ploc lesson run N` printed during this build (the pages include it)
-    figures/*.png      views of real traces (viz.views.save_step) and plots of measured numbers
-    figures/*.gif      animations of real traces (viz.animate.animate, what `ploc animate` writes)
+    figures/*.png      views of real traces (ploc.viz.views.save_step) and plots of measured numbers
+    figures/*.gif      animations of real traces (ploc.viz.animate.animate, what `ploc animate` writes)
     STAMP              the list of files written; mkdocs refuses to build without it
 
 Every picture is drawn from a trace recorded here by the reference, or from numbers a lesson's
@@ -33,9 +33,10 @@ matplotlib.use("Agg")
 
 from matplotlib.figure import Figure  # noqa: E402
 
-import lessons  # noqa: E402
-from reference import Config, build, load_scene  # noqa: E402
-from reference.archive import atomic_path  # noqa: E402
+import ploc.lessons  # noqa: E402
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.spec.archive import atomic_path  # noqa: E402
 
 DEFAULT_OUT = ROOT / "docs" / "generated"
 
@@ -62,7 +63,7 @@ def lesson_code(number: int):
 def lesson_outputs(out: Path) -> list[Path]:
     """What each lesson's main() prints: the same as `ploc lesson run N`."""
     written = []
-    for lesson in lessons.LESSONS:
+    for lesson in ploc.lessons.LESSONS:
         buffer = io.StringIO()
         with contextlib.redirect_stdout(buffer):
             lesson_code(lesson.number).main()
@@ -76,13 +77,13 @@ def lesson_outputs(out: Path) -> list[Path]:
 
 def checker_reports(out: Path) -> list[Path]:
     """What `ploc lesson check N FILE` prints for each deliberately wrong solution."""
-    from lessons.checker import check
+    from ploc.lessons.checker import check
 
     written = []
-    for lesson in lessons.LESSONS:
+    for lesson in ploc.lessons.LESSONS:
         if lesson.exercise is None:
             continue
-        (wrong,) = sorted((lessons.ROOT / "solutions" / "wrong").glob(f"{lesson.number:02d}_*.py"))
+        (wrong,) = sorted((ploc.lessons.ROOT / "solutions" / "wrong").glob(f"{lesson.number:02d}_*.py"))
         report = check(lesson.number, wrong.relative_to(ROOT)).report()
         path = out / "lessons" / f"check-{lesson.number:02d}-wrong.txt"
         with atomic_path(path) as tmp:
@@ -95,9 +96,9 @@ def checker_reports(out: Path) -> list[Path]:
 # Views of real traces (the viz package), and the animations
 
 def trace_views(out: Path) -> list[Path]:
-    from viz.animate import animate
-    from viz.steps import Step
-    from viz.views import save_step
+    from ploc.viz.animate import animate
+    from ploc.viz.steps import Step
+    from ploc.viz.views import save_step
 
     fig_dir = out / "figures"
     teaching = traced("builtin:teaching", radius=3)
@@ -241,10 +242,10 @@ def tie_rules(out: Path) -> Path:
 
 def divergence(out: Path) -> Path:
     """Lesson 8: the search around the first diverging cluster, reference and planted bug side by side."""
-    from viz.steps import Step
-    from viz.views import draw
+    from ploc.viz.steps import Step
+    from ploc.viz.views import draw
 
-    from reference.compare import compare_traces
+    from ploc.reference.spec.compare import compare_traces
 
     code = lesson_code(8)
     spec, config = "builtin:random:n=300", Config(radius=4)

@@ -9,8 +9,8 @@
                                          CUDA or GLSL function or struct (by brace matching);
                                          SYMBOL `-` includes the whole file
       <!-- ploc:cli -->                  the command-line reference, from reference.cli.main.parser()
-      <!-- ploc:executions -->           the table of registered executions (reference.executions)
-      <!-- ploc:lessons -->              the table of lessons and exercises (lessons.LESSONS)
+      <!-- ploc:executions -->           the table of registered executions (ploc.reference.tools.executions)
+      <!-- ploc:lessons -->              the table of lessons and exercises (ploc.lessons.LESSONS)
       <!-- ploc:api PACKAGE -->          a mkdocstrings block for every module of PACKAGE
 
   A directive that names a missing file or symbol fails the build (PluginError), so code shown
@@ -52,7 +52,7 @@ def on_pre_build(config, **kwargs) -> None:
 
 
 def on_files(files, config, **kwargs):
-    from lessons import LESSONS
+    from ploc.lessons import LESSONS
 
     for lesson in LESSONS:
         if not lesson.page.is_file():
@@ -169,7 +169,7 @@ def dedent(lines: list[str]) -> str:
 # ploc:cli
 
 def cli_directive() -> str:
-    from reference.cli.main import parser
+    from ploc.reference.cli.main import parser
 
     out = ["Generated from `reference.cli.main.parser()` when the site is built; `ploc COMMAND --help` "
            "prints the same.", ""]
@@ -223,7 +223,7 @@ def escape(text: str) -> str:
 # ploc:executions, ploc:lessons, ploc:api
 
 def executions_directive() -> str:
-    from reference import executions
+    from ploc.reference.tools import executions
 
     rows = ["| execution | kind | what it is | runs here? |", "|---|---|---|---|"]
     for name, e in executions.REGISTRY.items():
@@ -234,7 +234,7 @@ def executions_directive() -> str:
 
 
 def lessons_directive() -> str:
-    from lessons import LESSONS
+    from ploc.lessons import LESSONS
 
     rows = ["| # | lesson | exercise (`ploc lesson check N FILE`) |", "|---|---|---|"]
     for x in LESSONS:

@@ -84,12 +84,12 @@ build='cmake -S gpu/cuda -B build/ploc-cuda-device $GENERATOR -DCMAKE_BUILD_TYPE
   && cmake --build build/ploc-cuda-device --parallel "$(nproc)"'
 run_step "build (CUDA sm_80/sm_90/PTX + native)" 240 build.log bash -c "$build" \
   || { note "build failed: nothing else can run"; exit 1; }
-"$PY" -c "from gpu.cuda import native; print('probe:', native.cuda_unavailable() or 'usable'); print(native.cuda_module().device_description())" \
+"$PY" -c "from ploc.gpu.cuda import native; print('probe:', native.cuda_unavailable() or 'usable'); print(native.cuda_module().device_description())" \
   2>&1 | tee -a "$RESULTS/summary.txt"
 
 # 3. The GPU tests (gpu-marked ones included), and the native tests on this machine's CPU.
 run_step "tests/test_cuda.py + tests/test_native.py" $(( $(left) < 150 ? $(left) : 150 )) tests.log \
-  "$PY" -m pytest tests/test_cuda.py tests/test_native.py -p gpu.cuda.device_plugin -q -rs -n "$(( $(nproc) < 8 ? $(nproc) : 8 ))" -p no:cacheprovider
+  "$PY" -m pytest tests/test_cuda.py tests/test_native.py -p ploc.gpu.cuda.device_plugin -q -rs -n "$(( $(nproc) < 8 ? $(nproc) : 8 ))" -p no:cacheprovider
 
 # 4. The benchmark: 1M and 10M triangles, binary and collapsed.
 run_step "GPU benchmark" $(( $(left) < 150 ? $(left) : 150 )) bench.log \
@@ -98,5 +98,5 @@ run_step "GPU benchmark" $(( $(left) < 150 ? $(left) : 150 )) bench.log \
 # 5. The shared tests with the cuda execution, on what time is left.
 run_step "shared tests with the cuda execution" $(( $(left) - 5 )) shared_tests.log \
   "$PY" -m pytest tests/test_equivalence.py tests/test_oracle.py tests/test_termination.py tests/test_properties.py \
-    -k "cuda or properties" -p gpu.cuda.device_plugin -q -rs -n "$(nproc)" --dist loadgroup -p no:cacheprovider
+    -k "cuda or properties" -p ploc.gpu.cuda.device_plugin -q -rs -n "$(nproc)" --dist loadgroup -p no:cacheprovider
 note "done in $(elapsed) s"

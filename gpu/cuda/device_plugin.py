@@ -1,7 +1,7 @@
 """pytest plugin for GPU machines without pyvista (gpu/cuda/device_check.sh loads it with -p).
 
 builtin:airplane, ant and nut are pyvista's bundled meshes; gpu/cuda/device_prepare.sh saves them
-as .npy into build/device/builtin, and this plugin makes reference.scenes.builtin read them from
+as .npy into build/device/builtin, and this plugin makes ploc.reference.tools.scenes.builtin read them from
 there instead of importing pyvista. The arrays are the ones pyvista gives, so the scenes, and every
 test on them, are unchanged.
 """
@@ -16,7 +16,7 @@ FOLDER = Path(__file__).resolve().parents[2] / "build" / "device" / "builtin"
 
 
 def pytest_configure(config):
-    from reference.scenes import builtin
+    from ploc.reference.tools.scenes import builtin
 
     original = builtin._pyvista_mesh
 

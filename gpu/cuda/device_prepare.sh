@@ -10,12 +10,12 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
 rm -rf build/device && mkdir -p build/device/scenes build/device/builtin build/device/wheels
-scenes=$($PY -c "from reference.scenes import shared_scenes_dir; print(shared_scenes_dir() or '')")
+scenes=$($PY -c "from ploc.reference.tools.scenes import shared_scenes_dir; print(shared_scenes_dir() or '')")
 [ -n "$scenes" ] || { echo "no shared scenes folder (../shared/scenes or \$PLOC_SHARED_SCENES)" >&2; exit 1; }
 for s in teapot bunny dragon_res2; do cp "$scenes/$s.npy" build/device/scenes/; done
 $PY - <<'PY'
 import numpy as np
-from reference.scenes import builtin
+from ploc.reference.tools.scenes import builtin
 for loader in ("load_airplane", "load_ant", "load_nut"):
     np.save(f"build/device/builtin/{loader}.npy", builtin._pyvista_mesh(loader))
 PY

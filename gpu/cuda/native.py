@@ -22,12 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
-from reference.bvh import Bvh
-from reference.config import Config
-from reference.errors import ConfigError
-from reference.morton import MortonFrame
-from reference.result import BuildOutput, binary_bvh
-from reference.trace import COLLAPSE_FIELDS
+from ploc.reference.spec.bvh import Bvh
+from ploc.reference.spec.config import Config
+from ploc.reference.spec.errors import ConfigError
+from ploc.reference.spec.morton import MortonFrame
+from ploc.reference.spec.result import BuildOutput, binary_bvh
+from ploc.reference.spec.trace import COLLAPSE_FIELDS
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 # Where gpu/cuda/build.mk puts the modules; PLOC_CUDA_MODULES overrides it.
@@ -117,7 +117,7 @@ def grow_warmup(config: Config) -> int:
     if schedule == "fixed":
         return 0
     if schedule == "grow":
-        from reference.config import GROW_WARMUP
+        from ploc.reference.spec.config import GROW_WARMUP
 
         return GROW_WARMUP
     raise ConfigError(f"radius_schedule {schedule!r} is not implemented by the C++ build")
@@ -129,8 +129,8 @@ def max_leaf_size(config: Config) -> int:
 
 
 def _as_boxes(primitives) -> np.ndarray:
-    from reference.build import primitive_boxes
-    from reference.scenes import check_primitives
+    from ploc.reference.tools.build import primitive_boxes
+    from ploc.reference.tools.scenes import check_primitives
 
     return np.ascontiguousarray(primitive_boxes(check_primitives(primitives, "input array")))
 
@@ -138,7 +138,7 @@ def _as_boxes(primitives) -> np.ndarray:
 def _run(module, execution: str, boxes, config: Config, record, progress, search_tile: int = 256,
          window_search: bool = True, memory_limit: int = 0) -> BuildOutput:
     if not isinstance(config, Config):
-        raise ConfigError(f"config must be a reference.config.Config, got {type(config).__name__}")
+        raise ConfigError(f"config must be a ploc.reference.spec.config.Config, got {type(config).__name__}")
     check_config(config, execution)
     boxes = _as_boxes(boxes)
     out = module.build(boxes, config.radius, config.ties, max_leaf_size(config), config.morton_bits,

@@ -1,7 +1,7 @@
 """Benchmark of the GL execution (not a test): per-stage times and totals, next to the numpy twin.
 
-    python -m gpu.gl.bench [SCENE] [--radius 14] [--leaves adaptive] [--repeat 3] [--markdown]
-    python -m gpu.gl.bench SCENE SCENE ... [--markdown]     whole-build times of several scenes
+    python -m ploc.gpu.gl.bench [SCENE] [--radius 14] [--leaves adaptive] [--repeat 3] [--markdown]
+    python -m ploc.gpu.gl.bench SCENE SCENE ... [--markdown]     whole-build times of several scenes
 
 Untimed builds give the totals (best of --repeat, shaders already compiled, GL and numpy runs
 interleaved); --repeat more builds with a finish() after every stage give the per-stage split
@@ -18,15 +18,15 @@ import json
 import time
 from pathlib import Path
 
-from reference import Config, load_scene
-from reference.build import primitive_boxes
-from reference.vectorized import build_vectorized
+from ploc.reference import Config, load_scene
+from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.spec.vectorized import build_vectorized
 
-from . import iterations
-from .iterations import Iterations
-from .build import build_gl, device_for, initial_state
-from .context import denormals_preserved, describe, get_context
-from .timing import StageTimer
+from ploc.gpu.gl import iterations
+from ploc.gpu.gl.iterations import Iterations
+from ploc.gpu.gl.build import build_gl, device_for, initial_state
+from ploc.gpu.gl.context import denormals_preserved, describe, get_context
+from ploc.gpu.gl.timing import StageTimer
 
 
 def best_times(repeat: int, runs: dict) -> dict:
@@ -168,7 +168,7 @@ def main(argv=None) -> int:
 def resolve(parser, spec: str) -> str:
     if not spec.startswith("shared:"):
         return spec
-    from reference.scenes import shared_scenes_dir
+    from ploc.reference.tools.scenes import shared_scenes_dir
 
     folder = shared_scenes_dir()
     if folder is None:

@@ -15,7 +15,7 @@ refused with a ConfigError naming it unless it keeps its default.
 
 Where it differs from the reference, and why: the one division of PLOC, the Morton scale
 2^k / extent (and the size scale of extended codes), is done on the host with numpy float32
-(reference.morton.make_frame), because GLSL division is not correctly rounded; that costs one
+(ploc.reference.spec.morton.make_frame), because GLSL division is not correctly rounded; that costs one
 read back of 120 bytes (the frame exponent, the centroid bounds and the scene box) before the
 codes. Denormals: the frame, distance and cost formulas produce subnormal floats for tiny
 coordinates (a coordinate 2^-130 of the scene's largest one, or SA products of very thin boxes);
@@ -31,19 +31,19 @@ import threading
 
 import numpy as np
 
-from reference import morton
-from reference.config import Config
-from reference.errors import ConfigError, SceneError
-from reference.geometry import frame_scale
-from reference.result import BuildOutput, binary_bvh
+from ploc.reference.spec import morton
+from ploc.reference.spec.config import Config
+from ploc.reference.spec.errors import ConfigError, SceneError
+from ploc.reference.spec.geometry import frame_scale
+from ploc.reference.spec.result import BuildOutput, binary_bvh
 
-from .collapse import collapse_gl
-from .context import get_context
-from .device import Device, groups
-from .iterations import Iterations
-from .scan import Scan
-from .sort import TILE, radix_sort
-from .timing import NO_TIMER, StageTimer
+from ploc.gpu.gl.collapse import collapse_gl
+from ploc.gpu.gl.context import get_context
+from ploc.gpu.gl.device import Device, groups
+from ploc.gpu.gl.iterations import Iterations
+from ploc.gpu.gl.scan import Scan
+from ploc.gpu.gl.sort import TILE, radix_sort
+from ploc.gpu.gl.timing import NO_TIMER, StageTimer
 
 # Config fields this execution implements; any other field must keep its default (check_config).
 SUPPORTED_FIELDS = ("radius", "ties", "leaves", "morton_bits", "c_t", "c_i", "radius_schedule", "morton_extended",

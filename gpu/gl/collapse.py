@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from reference.bvh import Bvh
-from reference.geometry import F32
+from ploc.reference.spec.bvh import Bvh
+from ploc.reference.spec.geometry import F32
 
-from .device import Device, groups
-from .scan import Scan
-from .timing import NO_TIMER
+from ploc.gpu.gl.device import Device, groups
+from ploc.gpu.gl.scan import Scan
+from ploc.gpu.gl.timing import NO_TIMER
 
 S_TOTAL = 13  # as common.glsl
 COLLAPSE_NODE = np.dtype([("primitives", "<u4"), ("area", "<f4"), ("cost_leaf", "<f4"), ("cost_interior", "<f4"),

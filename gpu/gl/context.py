@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 import threading
 
-from reference.errors import ConfigError
+from ploc.reference.spec.errors import ConfigError
 
 BACKENDS = ("egl", "x11")
 REQUIRED = 430

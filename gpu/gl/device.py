@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from reference.errors import ConfigError
+from ploc.reference.spec.errors import ConfigError
 
-from .programs import Programs
+from ploc.gpu.gl.programs import Programs
 
 WG = 256  # invocations per workgroup, as common.glsl's WG
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .device import WG, Device, groups
-from .timing import NO_TIMER
+from ploc.gpu.gl.device import WG, Device, groups
+from ploc.gpu.gl.timing import NO_TIMER
 
 # Iterations issued between two reads of the cluster count: the host must read it sometimes to
 # stop (the iteration count is unknown, up to N - 1), but never needs it to issue an iteration.

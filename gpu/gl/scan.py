@@ -10,7 +10,7 @@ collapse (new node indices and leaf ranges); the PLOC iterations have their own 
 
 from __future__ import annotations
 
-from .device import WG, Device, groups
+from ploc.gpu.gl.device import WG, Device, groups
 
 ITEMS = 4             # values per invocation, as in scan_reduce.comp and scan_apply.comp
 BLOCK = WG * ITEMS    # values per workgroup

@@ -9,8 +9,8 @@ the histograms laid out digit-major (scan.py) and a stable scatter (radix_scatte
 
 from __future__ import annotations
 
-from .device import WG, Device, groups
-from .scan import Scan
+from ploc.gpu.gl.device import WG, Device, groups
+from ploc.gpu.gl.scan import Scan
 
 ITEMS = 4          # keys per invocation, as in radix_histogram.comp and radix_scatter.comp
 TILE = WG * ITEMS  # keys per workgroup

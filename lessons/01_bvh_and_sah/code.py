@@ -3,17 +3,19 @@
 Builds three binary BVHs over the same primitives (a balanced split of a shuffled order, a
 balanced split of the Morton order, and PLOC), checks each with the validator every test uses,
 and scores them with the SAH cost computed twice: by hand, as a loop over the nodes, and by the
-reference (reference.bvh.sah_cost). Run it with `ploc lesson run 1`.
+reference (ploc.reference.spec.bvh.sah_cost). Run it with `ploc lesson run 1`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from reference import Config, build, load_scene, sah_cost, validate
-from reference.build import primitive_boxes
-from reference.bvh import Bvh
-from reference.geometry import surface_area_f64
+from ploc.reference import Config, load_scene, sah_cost
+from ploc.reference import build
+from ploc.reference.spec import validate
+from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.spec.bvh import Bvh
+from ploc.reference.spec.geometry import surface_area_f64
 
 
 # --8<-- [start:sah]

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from reference import Config, build, load_scene
-from reference.build import primitive_boxes
-from reference.geometry import frame_exponent, frame_scale, surface_area
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.spec.geometry import frame_exponent, frame_scale, surface_area
 
 
 # --8<-- [start:greedy]

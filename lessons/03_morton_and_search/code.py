@@ -12,9 +12,10 @@ import functools
 
 import numpy as np
 
-from reference import Config, build, load_scene
-from reference import morton
-from reference.geometry import centroid, frame_exponent, frame_scale
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.spec import morton
+from ploc.reference.spec.geometry import centroid, frame_exponent, frame_scale
 
 RADII = (1, 2, 4, 8, 14, 25, 50, 100)
 SCENES = ("builtin:airplane", "builtin:room")

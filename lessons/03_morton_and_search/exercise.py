@@ -17,7 +17,7 @@ Copy this file, fill in the body, then check it inside the reference pipeline:
     ploc lesson check 3 my_search.py
 """
 
-from reference.sequential import distance, tie_key  # noqa: F401 (for you to use)
+from ploc.reference.spec.sequential import distance, tie_key  # noqa: F401 (for you to use)
 
 
 def nearest_neighbour(i: int, boxes: list, radius: int, ties: str):

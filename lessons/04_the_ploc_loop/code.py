@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from reference import Config, build, load_scene
-from reference.compare import compare_traces
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.spec.compare import compare_traces
 
 
 # --8<-- [start:one_iteration]

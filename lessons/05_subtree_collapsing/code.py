@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from reference import Config, build, load_scene, validate
-from reference.trace import STATE_INTERIOR, STATE_INVALID, STATE_LEAF
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.spec import validate
+from ploc.reference.spec.trace import STATE_INTERIOR, STATE_INVALID, STATE_LEAF
 
 SCENE = "builtin:city"
 

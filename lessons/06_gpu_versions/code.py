@@ -12,10 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from reference import Config, build, load_scene
-from reference.bvh import Bvh
-from reference.geometry import frame_scale
-from reference.vectorized import union_area
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.spec.bvh import Bvh
+from ploc.reference.spec.geometry import frame_scale
+from ploc.reference.spec.vectorized import union_area
 
 BLOCK = 64
 

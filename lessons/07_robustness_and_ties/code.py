@@ -12,8 +12,10 @@ import functools
 
 import numpy as np
 
-from reference import Config, build, load_scene, validate
-from reference.geometry import F32, frame_exponent, surface_area
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.spec import validate
+from ploc.reference.spec.geometry import F32, frame_exponent, surface_area
 
 
 # --8<-- [start:overflow]

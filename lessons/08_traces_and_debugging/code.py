@@ -17,14 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from lessons import pipeline
-from reference import Config, Trace, load_scene
-from reference.build import primitive_boxes
-from reference.compare import compare_traces
-from reference.cli.main import main as ploc
-from reference.geometry import frame_scale
-from reference.sequential import distance, tie_key
-from reference.trace import TraceRecorder
+from ploc.lessons import pipeline
+from ploc.reference import Config, Trace, load_scene
+from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.spec.compare import compare_traces
+from ploc.reference.cli.main import main as ploc
+from ploc.reference.spec.geometry import frame_scale
+from ploc.reference.spec.sequential import distance, tie_key
+from ploc.reference.spec.trace import TraceRecorder
 
 
 # --8<-- [start:read]

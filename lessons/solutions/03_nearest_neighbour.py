@@ -1,6 +1,6 @@
 """Worked solution of lesson 3: the nearest-neighbour search in the window of radius r."""
 
-from reference.sequential import distance, tie_key
+from ploc.reference.spec.sequential import distance, tie_key
 
 
 def nearest_neighbour(i: int, boxes: list, radius: int, ties: str):

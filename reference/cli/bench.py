@@ -15,7 +15,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from ..errors import ConfigError
+from ploc.reference.spec.errors import ConfigError
 
 DEFAULT_BUILTINS = ("builtin:city", "builtin:room", "builtin:airplane")
 QUICK_SCENES = ("builtin:city",)
@@ -39,7 +39,7 @@ def register(sub) -> None:
 
 
 def default_scenes(quick: bool) -> list[str]:
-    from ..scenes import shared_scene_paths
+    from ploc.reference.tools.scenes import shared_scene_paths
 
     shared = shared_scene_paths()
     if quick:
@@ -54,11 +54,11 @@ def run_bench(args) -> int:
     # machine, threads that spin while they wait at a barrier were measured to make a 20 ms
     # build take over a second. Passive waiting is the fair setting here; machine.py records it.
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-    from ..bench import engine, machine, methods, plots, report
-    from ..bench.image import image_width
-    from ..metrics.sah import parse_constants
-    from ..scenes import load_scene
-    from .common import emit_json
+    from ploc.reference.tools.bench import engine, machine, methods, plots, report
+    from ploc.reference.tools.bench.image import image_width
+    from ploc.reference.tools.metrics.sah import parse_constants
+    from ploc.reference.tools.scenes import load_scene
+    from ploc.reference.cli.common import emit_json
 
     repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
     if repeats < 1:
@@ -88,7 +88,7 @@ def run_bench(args) -> int:
         json_path = report.write_json(out / "bench.json", info, settings.to_json(), rows, unavailable)
     pictures = [] if args.no_plots else plots.write_plots(rows, info, out)
     if args.markdown:
-        from ..archive import atomic_path
+        from ploc.reference.spec.archive import atomic_path
 
         with atomic_path(args.markdown) as tmp:
             tmp.write_text(report.markdown(rows, info) + "\n")

@@ -5,12 +5,12 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
-from ..build import build
-from ..bvh import save_bvh
-from ..refit import DEFAULT_THRESHOLD, DEFORMATIONS
-from ..scenes import load_scene
-from ..validate import validate
-from .common import add_build_options, auto_from, cluster_progress, config_from, emit_json
+from ploc.reference.tools.build import build
+from ploc.reference.spec.bvh import save_bvh
+from ploc.reference.tools.refit import DEFAULT_THRESHOLD, DEFORMATIONS
+from ploc.reference.tools.scenes import load_scene
+from ploc.reference.spec.validate import validate
+from ploc.reference.cli.common import add_build_options, auto_from, cluster_progress, config_from, emit_json
 
 
 def register(sub) -> None:
@@ -65,7 +65,7 @@ def build_report(scene, args, trace_path=None) -> tuple[dict, object]:
         "plan": result.plan.to_json(),
     }
     if getattr(args, "metrics", False) or (args.json and not getattr(args, "no_metrics", True)):
-        from ..metrics.summary import tree_metrics
+        from ploc.reference.tools.metrics.summary import tree_metrics
 
         report["metrics"] = tree_metrics(scene, result)
     if trace_path is not None:
@@ -97,7 +97,7 @@ def print_report(report: dict, console: Console) -> None:
 
 
 def run_build(args) -> int:
-    from ..refit import is_animation_file
+    from ploc.reference.tools.refit import is_animation_file
 
     if args.frames is not None or is_animation_file(args.scene):
         return run_animation(args)
@@ -118,7 +118,7 @@ def run_build(args) -> int:
 
 def run_animation(args) -> int:
     """Build frame 0, then refit or rebuild each next frame; one table row per frame."""
-    from ..refit import build_animation, deformed, load_animation
+    from ploc.reference.tools.refit import build_animation, deformed, load_animation
 
     if args.frames is not None:
         scene = load_scene(args.scene)

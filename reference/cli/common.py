@@ -6,11 +6,11 @@ import contextlib
 import json
 import sys
 
-from ..config import MORTON_AXES, MORTON_BITS, TIE_RULES, Config
+from ploc.reference.spec.config import MORTON_AXES, MORTON_BITS, TIE_RULES, Config
 
 
 def add_build_options(p) -> None:
-    from .. import executions
+    from ploc.reference.tools import executions
 
     p.add_argument("scene", help="builtin:NAME[:k=v,...] or a mesh / .npy file (see `ploc scenes`)")
     p.add_argument("--impl", default="auto", choices=["auto", *executions.names(kind=None)],

@@ -15,7 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ..errors import PlocError, TraceError
+from ploc.reference.spec.errors import PlocError, TraceError
 
 CRATE = Path(__file__).resolve().parents[2] / "viz" / "egui"
 BINARY = CRATE / "target" / "release" / "ploc-debugger"

@@ -13,11 +13,11 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
-from ..build import build
-from ..bvh import save_bvh
-from ..config import Config
-from ..scenes import DEFAULT_SCENE, load_scene
-from ..validate import validate
+from ploc.reference.tools.build import build
+from ploc.reference.spec.bvh import save_bvh
+from ploc.reference.spec.config import Config
+from ploc.reference.tools.scenes import DEFAULT_SCENE, load_scene
+from ploc.reference.spec.validate import validate
 
 
 def register(sub) -> None:
@@ -28,7 +28,7 @@ def register(sub) -> None:
 
 
 def run_demo(args) -> int:
-    from viz.snapshots import save_snapshots
+    from ploc.viz.snapshots import save_snapshots
 
     console = Console()
     scene = load_scene(args.scene)
@@ -55,8 +55,8 @@ def run_demo(args) -> int:
             adaptive = result.trace
     console.print(table)
     picture = save_snapshots(trace, out / f"{stem}-clusters.png")
-    from viz.animate import animate
-    from viz.pyvista3d import render_png
+    from ploc.viz.animate import animate
+    from ploc.viz.pyvista3d import render_png
 
     movie = animate(adaptive, out / f"{stem}-steps.gif", fps=2.5, detail=2)
     render = render_png(adaptive, out / f"{stem}-3d.png", size=(440, 380))

@@ -10,7 +10,7 @@ does not (naming the first differing iteration, step and cluster), 2 for a bad l
 
 from __future__ import annotations
 
-from .common import emit_json
+from ploc.reference.cli.common import emit_json
 
 
 def register(sub) -> None:
@@ -33,7 +33,7 @@ def register(sub) -> None:
 
 
 def run_list(args) -> int:
-    from lessons import LESSONS, ROOT
+    from ploc.lessons import LESSONS, ROOT
 
     rows = [{"number": x.number, "title": x.title, "folder": str(x.folder.relative_to(ROOT.parent)),
              "exercise": None if x.exercise is None else
@@ -58,7 +58,7 @@ def run_list(args) -> int:
 
 
 def run_code(args) -> int:
-    import lessons
+    import ploc.lessons
 
     lessons.get(args.number)
     lessons.run_code(args.number)
@@ -66,7 +66,7 @@ def run_code(args) -> int:
 
 
 def run_check(args) -> int:
-    from lessons.checker import check
+    from ploc.lessons.checker import check
 
     result = check(args.number, args.file)
     if args.json:

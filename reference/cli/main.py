@@ -5,14 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..errors import PlocError
-from . import bench, build, debug, demo, lesson, stress, tools, viz
+from ploc.reference.spec.errors import PlocError
+from ploc.reference.cli import bench, build, debug, demo, lesson, stress, tools, viz
 
 SUBCOMMANDS = (build, tools, demo, lesson, viz, bench, stress, debug)
 
 
 def parser() -> argparse.ArgumentParser:
-    from .. import __version__
+    from ploc.reference.spec import __version__
 
     p = argparse.ArgumentParser(prog="ploc", description="PLOC Lab: build, trace, compare and inspect PLOC BVHs.")
     p.add_argument("--version", action="version", version=f"ploc-lab {__version__}")

@@ -17,13 +17,13 @@ import sys
 
 from rich.console import Console
 
-from .common import emit_json
+from ploc.reference.cli.common import emit_json
 
 BENCHES = ("scale", "plan", "refit")
 
 
 def register(sub) -> None:
-    from .. import executions
+    from ploc.reference.tools import executions
 
     p = sub.add_parser("stress", help="the stress suite: extreme and degenerate scenes, hostile files")
     p.add_argument("--impl", action="append", choices=executions.names(),
@@ -47,9 +47,9 @@ def register(sub) -> None:
 def run_stress(args) -> int:
     if args.bench:
         return _run_bench(args)
-    from .. import executions
-    from ..stress import hostile, report
-    from ..stress.runner import run_cases, selected_cases
+    from ploc.reference.tools import executions
+    from ploc.reference.tools.stress import hostile, report
+    from ploc.reference.tools.stress.runner import run_cases, selected_cases
 
     impls = args.impl or executions.names()
     cases = selected_cases(args.case, args.group)
@@ -61,7 +61,7 @@ def run_stress(args) -> int:
     ok = report.passed(results, files, fuzz, allow_refused=args.allow_refused)
     document["ok"] = ok
     if args.output:
-        from ..archive import atomic_path
+        from ploc.reference.spec.archive import atomic_path
 
         with atomic_path(args.output) as tmp:
             tmp.write_text(json.dumps(document, indent=1, sort_keys=True))
@@ -84,7 +84,7 @@ def run_stress(args) -> int:
 
 
 def _run_bench(args) -> int:
-    from ..stress import plan_bench, refit_bench, scale
+    from ploc.reference.tools.stress import plan_bench, refit_bench, scale
 
     module = {"scale": scale, "plan": plan_bench, "refit": refit_bench}[args.bench]
     options = {"impls": args.impl}
@@ -92,7 +92,7 @@ def _run_bench(args) -> int:
         options["triangles"] = args.triangles
     document = module.run(progress=not args.json, **options)
     if args.output:
-        from ..archive import atomic_path
+        from ploc.reference.spec.archive import atomic_path
 
         with atomic_path(args.output) as tmp:
             tmp.write_text(json.dumps(document, indent=1, sort_keys=True))

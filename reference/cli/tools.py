@@ -5,12 +5,12 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
-from ..bvh import load_bvh, sah_cost
-from ..compare import compare_traces
-from ..scenes import describe_builtins, load_scene, shared_scene_paths
-from ..trace import Trace
-from ..validate import validate
-from .common import emit_json
+from ploc.reference.spec.bvh import load_bvh, sah_cost
+from ploc.reference.spec.compare import compare_traces
+from ploc.reference.tools.scenes import describe_builtins, load_scene, shared_scene_paths
+from ploc.reference.spec.trace import Trace
+from ploc.reference.spec.validate import validate
+from ploc.reference.cli.common import emit_json
 
 
 def register(sub) -> None:

@@ -8,9 +8,9 @@ which works without a display); `animate` writes a GIF or MP4 of the steps; `ren
 
 from __future__ import annotations
 
-from ..errors import PlocError
-from ..trace import Trace
-from .common import emit_json
+from ploc.reference.spec.errors import PlocError
+from ploc.reference.spec.trace import Trace
+from ploc.reference.cli.common import emit_json
 
 AXES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
@@ -67,15 +67,15 @@ def _options(args) -> dict:
 
 
 def run_view(args) -> int:
-    from viz import views as viewlib
-    from viz.stepper import INTERACTIVE_VIEWS, Stepper
+    from ploc.viz import views as viewlib
+    from ploc.viz.stepper import INTERACTIVE_VIEWS, Stepper
 
     trace = Trace.load(args.trace)
     views = viewlib.parse_views(args.views) if args.views else INTERACTIVE_VIEWS
     step = int(args.step) if args.step.isdigit() else args.step
     if args.save:
         stepper = Stepper(trace, views=views, controls=False, step=step, **_options(args))
-        from reference.archive import atomic_path
+        from ploc.reference.spec.archive import atomic_path
 
         with atomic_path(args.save) as tmp:
             stepper.fig.savefig(tmp, dpi=100, format="png")
@@ -83,7 +83,7 @@ def run_view(args) -> int:
         return 0
     import matplotlib
 
-    from viz.notebook import live_backend
+    from ploc.viz.notebook import live_backend
 
     if matplotlib.get_backend().lower() == "agg" or not live_backend():
         raise PlocError("ploc view needs a display for its window ($DISPLAY is unset or matplotlib has no GUI "
@@ -98,8 +98,8 @@ def run_view(args) -> int:
 
 
 def run_animate(args) -> int:
-    from viz import views as viewlib
-    from viz.animate import animate
+    from ploc.viz import views as viewlib
+    from ploc.viz.animate import animate
 
     trace = Trace.load(args.trace)
     views = viewlib.parse_views(args.views) if args.views else viewlib.DEFAULT_VIEWS
@@ -114,7 +114,7 @@ def run_animate(args) -> int:
 
 
 def run_render(args) -> int:
-    from viz import pyvista3d
+    from ploc.viz import pyvista3d
 
     trace = Trace.load(args.trace)
     panels = tuple(p.strip() for p in args.panels.split(","))
@@ -130,7 +130,7 @@ def run_render(args) -> int:
 
 
 def run_rerun(args) -> int:
-    from viz.rerun_export import export
+    from ploc.viz.rerun_export import export
 
     report = export(Trace.load(args.trace), args.output)
     if args.json:

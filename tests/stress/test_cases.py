@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import pytest
 
-from reference.stress.cases import CASES
-from reference.stress.runner import check_case
+from ploc.reference.tools.stress.cases import CASES
+from ploc.reference.tools.stress.runner import check_case
 from tests.conftest import execution_params, require_execution
 
 CASE_PARAMS = [pytest.param(case, id=case.name, marks=pytest.mark.xdist_group(f"stress-{case.name}")) for case in CASES]

@@ -9,11 +9,11 @@ import json
 import numpy as np
 import pytest
 
-from reference import executions
-from reference.cli.main import main
-from reference.errors import ConfigError
-from reference.stress.cases import get_case
-from reference.stress.runner import check_case
+from ploc.reference.tools import executions
+from ploc.reference.cli.main import main
+from ploc.reference.spec.errors import ConfigError
+from ploc.reference.tools.stress.cases import get_case
+from ploc.reference.tools.stress.runner import check_case
 
 
 def run_json(capsys, *argv) -> tuple[int, dict]:

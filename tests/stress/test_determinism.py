@@ -11,7 +11,9 @@ import sys
 
 import pytest
 
-from reference import Config, build, executions, load_scene
+from ploc.reference import Config, load_scene
+from ploc.reference import build
+from ploc.reference.tools import executions
 from tests.conftest import execution_params, require_execution, scene
 
 SCENES = ["builtin:copies:n=100", "builtin:nut", "builtin:teaching"]
@@ -35,7 +37,8 @@ def test_same_digest_every_run_and_execution(impl, spec, reference_digests):
 
 CHILD = """
 import json, sys
-from reference import Config, build, load_scene
+from ploc.reference import Config, load_scene
+from ploc.reference import build
 out = {}
 for spec in sys.argv[1:]:
     for leaves in ("1", "adaptive"):

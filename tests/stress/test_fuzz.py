@@ -10,8 +10,8 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from reference.scenes import SUPPORTED_EXTENSIONS
-from reference.stress.hostile import EDIT_OPERATIONS, SEEDS, apply_edits, fuzz_outcome, quiet_trimesh
+from ploc.reference.tools.scenes import SUPPORTED_EXTENSIONS
+from ploc.reference.tools.stress.hostile import EDIT_OPERATIONS, SEEDS, apply_edits, fuzz_outcome, quiet_trimesh
 
 SEED_BYTES = {name: make() for name, make in sorted(SEEDS.items())}
 edit = st.tuples(st.sampled_from(EDIT_OPERATIONS), st.floats(0, 1, exclude_max=True), st.binary(min_size=1, max_size=8))

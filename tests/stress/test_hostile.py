@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reference.cli.main import main
-from reference.stress.hostile import FILES, check_file
+from ploc.reference.cli.main import main
+from ploc.reference.tools.stress.hostile import FILES, check_file
 
 
 @pytest.mark.parametrize("case", FILES, ids=[case.name for case in FILES])

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import pytest
 
-from reference.stress.cases import STANDARD, get_case
-from reference.stress.runner import check_case
+from ploc.reference.tools.stress.cases import STANDARD, get_case
+from ploc.reference.tools.stress.runner import check_case
 from tests.conftest import execution_params, require_execution
 
 

@@ -9,11 +9,11 @@ import tracemalloc
 
 import numpy as np
 
-from reference import executions
-from reference.build import primitive_boxes
-from reference.config import Config
-from reference.stress.scale import tile
-from reference.validate import validate
+from ploc.reference.tools import executions
+from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.spec.config import Config
+from ploc.reference.tools.stress.scale import tile
+from ploc.reference.spec.validate import validate
 from tests.conftest import scene
 
 BYTES_PER_TRIANGLE_BOUND = 400

@@ -49,9 +49,9 @@ def machine() -> dict:
 
 
 def main() -> None:
-    from gpu.cuda import native
-    from reference import embree
-    from reference.scenes import shared_scenes_dir
+    from ploc.gpu.cuda import native
+    from ploc.reference.tools import embree
+    from ploc.reference.tools.scenes import shared_scenes_dir
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", nargs="+", default=["bunny", "dragon_res2"])

@@ -71,7 +71,7 @@ def model_bytes(n: int, batch_begin: list[int], collapse: bool) -> int:
 
 
 def main() -> None:
-    from gpu.cuda import native
+    from ploc.gpu.cuda import native
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, required=True)
@@ -83,7 +83,7 @@ def main() -> None:
     report = {"device": cuda.device_description(), "peak_bandwidth_gbs": cuda.device_bandwidth_gbs(),
               "date": time.strftime("%Y-%m-%d %H:%M"), "cpu_cores": os.cpu_count(), "runs": []}
     print(report["device"], f"peak {report['peak_bandwidth_gbs']:.0f} GB/s", flush=True)
-    from reference.scenes import shared_scenes_dir
+    from ploc.reference.tools.scenes import shared_scenes_dir
 
     dragon = np.load(shared_scenes_dir() / "dragon_res2.npy")
     scenes = [("bunny", np.load(shared_scenes_dir() / "bunny.npy")), ("dragon_res2", dragon),

@@ -53,7 +53,7 @@ std::vector<float> read_npy_boxes(const std::string& path) {
         lo = v < lo ? v : lo;
         hi = v > hi ? v : hi;
       }
-      boxes[6 * i + a] = lo + 0.0f;  // no -0.0, as reference.scenes.check_primitives
+      boxes[6 * i + a] = lo + 0.0f;  // no -0.0, as ploc.reference.tools.scenes.check_primitives
       boxes[6 * i + 3 + a] = hi + 0.0f;
     }
   return boxes;

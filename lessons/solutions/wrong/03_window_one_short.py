@@ -1,6 +1,6 @@
 """Wrong on purpose (lesson 3): the window stops one slot short on both sides (i-r+1 .. i+r-1)."""
 
-from reference.sequential import distance, tie_key
+from ploc.reference.spec.sequential import distance, tie_key
 
 
 def nearest_neighbour(i: int, boxes: list, radius: int, ties: str):

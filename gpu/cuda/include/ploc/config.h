@@ -28,7 +28,7 @@ struct Config {
   float c_i = 2.0f;           // SAH cost of a primitive intersection
   // Config.radius_schedule: 0 is "fixed" (every iteration searches with `radius`); w > 0 is
   // "grow" with w warm-up iterations: radius 1 for iterations 0 .. w-1, then one more per
-  // iteration up to `radius` (reference.config.GROW_WARMUP is 3).
+  // iteration up to `radius` (ploc.reference.spec.config.GROW_WARMUP is 3).
   int32_t grow_warmup = 0;
   // Config.morton_extended: extended Morton codes (Vinkler et al. 2017), the box size's bits
   // inserted among the spatial ones (morton.h).

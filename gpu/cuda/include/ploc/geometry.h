@@ -11,7 +11,7 @@
 
 namespace ploc {
 
-// reference.geometry.FRAME_EXPONENT_LIMIT: the frame scale 2^-E stays a normal float32.
+// ploc.reference.spec.geometry.FRAME_EXPONENT_LIMIT: the frame scale 2^-E stays a normal float32.
 constexpr int kFrameExponentLimit = 126;
 
 // E such that max |coordinate| · 2^-E lies in [0.5, 1), clamped to ±126; 0 for all zeros.

@@ -1,0 +1,131 @@
+"""The canonical BVH: one struct-of-arrays layout that every builder writes.
+
+    lo, hi       (M, 3) float32   node boxes in input coordinates (exact unions, never padded)
+    left, right  (M,)   int32     child node indices; -1 for a leaf
+    first, count (M,)   int32     a leaf's primitive range prims[first : first + count];
+                                  interior nodes have first = -1, count = 0
+    prims        (N,)   int32     primitive indices, every primitive exactly once
+
+The root is node 0 and every child has a larger index than its parent (so a reversed loop over
+the nodes is a bottom-up pass). PLOC's binary tree has M = 2N - 1 nodes: interior nodes 0 .. N-2 (numbered
+from the root down, in the order the merges created them, last merge first) and the leaf of the
+i-th primitive in Morton order at N-1+i. Collapsing compacts this array, keeping the order.
+
+The digest (sha256 over the arrays in this order, with names, dtypes and shapes) is how two runs
+or two executions are compared with one string.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ploc.reference.spec.geometry import surface_area_f64
+
+ARRAYS = (("lo", "<f4"), ("hi", "<f4"), ("left", "<i4"), ("right", "<i4"),
+          ("first", "<i4"), ("count", "<i4"), ("prims", "<i4"))
+
+
+@dataclass
+class Bvh:
+    lo: np.ndarray
+    hi: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    first: np.ndarray
+    count: np.ndarray
+    prims: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name, dtype in ARRAYS:
+            setattr(self, name, np.ascontiguousarray(getattr(self, name), dtype=np.dtype(dtype)))
+
+    @property
+    def node_count(self) -> int:
+        return len(self.left)
+
+    @property
+    def primitive_count(self) -> int:
+        return len(self.prims)
+
+    @property
+    def is_leaf(self) -> np.ndarray:
+        return self.left < 0
+
+    @property
+    def leaf_count(self) -> int:
+        return int(np.count_nonzero(self.is_leaf))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {name: getattr(self, name) for name, _ in ARRAYS}
+
+    def digest(self) -> str:
+        return digest_arrays(self.arrays())
+
+    def depth(self) -> int:
+        """Number of levels (a single leaf has depth 1), one breadth-first level per step."""
+        levels, frontier = 0, np.array([0])
+        while frontier.size:
+            levels += 1
+            inner = frontier[self.left[frontier] >= 0]
+            frontier = np.concatenate([self.left[inner], self.right[inner]])
+        return levels
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray]) -> "Bvh":
+        return cls(**{name: arrays[name] for name, _ in ARRAYS})
+
+
+def ragged_arange(counts: np.ndarray) -> np.ndarray:
+    """[0..c0), [0..c1), ... concatenated: the offsets inside each leaf's primitive range."""
+    ends = np.cumsum(counts)
+    return np.arange(ends[-1] if len(ends) else 0) - np.repeat(ends - counts, counts)
+
+
+def digest_arrays(arrays: dict[str, np.ndarray]) -> str:
+    h = hashlib.sha256(b"ploc-bvh-v1\n")
+    for name, dtype in ARRAYS:
+        a = np.ascontiguousarray(arrays[name], dtype=np.dtype(dtype))
+        h.update(f"{name} {dtype} {a.shape}\n".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def sah_cost(bvh: Bvh, c_t: float = 3.0, c_i: float = 2.0) -> float:
+    """(c_T·Σ_interior SA + c_I·Σ_leaves SA·n) / SA(root), in float64 from input coordinates.
+
+    A metric, not a decision: it is computed from the final arrays only, so equal trees report
+    equal costs. A root of zero area (every primitive is one point) reports 0.0.
+    """
+    area = surface_area_f64(bvh.lo, bvh.hi)
+    leaf = bvh.is_leaf
+    total = math.fsum(c_t * area[~leaf]) + math.fsum(c_i * area[leaf] * bvh.count[leaf])
+    root = float(area[0])
+    return total / root if root > 0 and math.isfinite(root) else 0.0
+
+
+BVH_FORMAT = "ploc-bvh"
+BVH_VERSION = 1
+
+
+def save_bvh(path, bvh: Bvh, meta: dict | None = None):
+    """Write a BVH file: the canonical arrays plus meta (config, digest, execution)."""
+    from ploc.reference.spec.archive import write_archive
+
+    meta = dict(meta or {}, format=BVH_FORMAT, version=BVH_VERSION, digest=bvh.digest(),
+                primitives=bvh.primitive_count, nodes=bvh.node_count)
+    return write_archive(path, meta, bvh.arrays())
+
+
+def load_bvh(path) -> tuple[Bvh, dict]:
+    from ploc.reference.spec.archive import read_archive
+    from ploc.reference.spec.errors import TraceError
+
+    meta, arrays = read_archive(path, BVH_FORMAT, BVH_VERSION)
+    missing = [name for name, _ in ARRAYS if name not in arrays]
+    if missing:
+        raise TraceError(f"{path}: BVH file lacks arrays {', '.join(missing)}")
+    return Bvh.from_arrays(arrays), meta
