@@ -1,34 +1,29 @@
-"""The sequential PLOC build with swappable steps: where the lessons' exercises run.
+"""The lessons' pipeline: the specification's own build, with the step an exercise replaces swapped in.
 
-A copy of the specification (reference/sequential.py, and the sequential collapse of
-reference/collapse.py) in which every step a lesson teaches is a parameter: the tie key, the
-nearest-neighbour search, the packed 64-bit key of the GPU search, the merge rule, the
-compaction and the collapse decision. With the default `Steps` it records the reference's trace
-bit for bit (tests/test_lessons.py checks that on several scenes, both tie rules and all leaf
-policies), so a learner's function that replaces one step is judged against the reference by
-comparing two traces.
+A table of the steps of ploc.reference.spec.sequential (the tie key, the nearest-neighbour search,
+the packed 64-bit key of the GPU search, the merge rule, the compaction and the collapse decision)
+with the specification's functions as defaults. `build` hands the table to the specification's
+`build_sequential`, so a learner's function runs inside the very loop it is judged against, and the
+two traces are compared (there is no second copy of the loop here).
 
-It differs from the specification in one way, on purpose: it checks each step's output before
-using it, so a wrong function stops with a `StepError` naming the iteration and the cluster
-(a nearest neighbour outside the array, two clusters merging into one slot, a compaction that
-loses a cluster, an iteration without a merge that would loop forever) instead of building a
-broken tree. The reference keeps no such hooks, so the specification stays plain loops.
+What this file adds is a check of each step's output before the next step uses it, so a wrong
+function stops with a `StepError` naming the iteration and the cluster (a nearest neighbour outside
+the array, two clusters merging into one slot, a compaction that loses a cluster, an iteration
+without a merge that would loop forever) instead of building a broken tree.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
-from ploc.reference.spec.geometry import F32, frame_exponent, frame_scale, surface_area_xyz, to_frame
-from ploc.reference.spec.result import BuildOutput, binary_bvh
-from ploc.reference.spec.sequential import distance, morton_codes, tie_key, union
-from ploc.reference.spec.trace import STATE_INTERIOR, STATE_INVALID, STATE_LEAF
-from ploc.reference.spec.bvh import Bvh
-
-INF = F32(np.inf)
+from ploc.reference.spec import sequential
+from ploc.reference.spec.collapse import collapse_decision
+from ploc.reference.spec.result import BuildOutput
+from ploc.reference.spec.sequential import compaction, distance, merges_at, nearest_neighbour, tie_key
 
 
 class StepError(Exception):
@@ -43,47 +38,6 @@ class StepError(Exception):
             where.append(f"{what} {index}")
         super().__init__(f"{', '.join(where)}: {message}" if where else message)
         self.step, self.iteration, self.index, self.what = step, iteration, index, what
-
-
-# The reference steps, one function each (the specification writes them inline in its loop).
-
-def merges_at(i: int, nn: list[int]) -> bool:
-    """Slot i creates a node when i and nn(i) are each other's nearest neighbour and i is the lower."""
-    return nn[nn[i]] == i and i < nn[i]
-
-
-def compaction(clusters: list[int], nn: list[int], new_node: list[int]) -> tuple[list[int], list[int]]:
-    """(next_position per slot, -1 if emptied; the next cluster array): an exclusive scan, in order."""
-    next_position, next_clusters = [-1] * len(clusters), []
-    for i in range(len(clusters)):
-        # Slot i is emptied when its partner in a mutual pair created the pair's node (the
-        # reference writes i > nn(i); asking the merge flags instead keeps this step right
-        # whatever merge rule a lesson plugs in, so a wrong rule shows as a wrong merge).
-        emptied = nn[nn[i]] == i and new_node[nn[i]] >= 0
-        if not emptied:
-            next_position[i] = len(next_clusters)
-            next_clusters.append(new_node[i] if new_node[i] >= 0 else clusters[i])
-    return next_position, next_clusters
-
-
-def collapse_decision(area, n, cost_left, cost_right, c_t, c_i, max_leaf):
-    """(cost_leaf, cost_interior, collapsible) of one interior node, float32 in this order."""
-    cost_leaf = (c_i * area) * n
-    cost_interior = ((c_t * area) + cost_left) + cost_right
-    collapsible = (n <= max_leaf) if max_leaf is not None else (cost_leaf < cost_interior)
-    return cost_leaf, cost_interior, collapsible
-
-
-def window_search(i: int, boxes: list, radius: int, ties: str, tie_key=tie_key):
-    """The j in [i-r, i+r], j != i, minimising (d(i, j), tie key): reference.sequential.nearest_neighbour."""
-    best_j, best_key = -1, None
-    for j in range(max(0, i - radius), min(len(boxes), i + radius + 1)):
-        if j == i:
-            continue
-        key = (distance(boxes[i], boxes[j]), tie_key(i, j, ties))
-        if best_key is None or key < best_key:
-            best_j, best_key = j, key
-    return best_j, best_key[0]
 
 
 def tie_code(i: int, j: int, ties: str) -> int:
@@ -120,7 +74,7 @@ def packed_search(pack_key: Callable) -> Callable:
 
 @dataclass(frozen=True)
 class Steps:
-    """The steps of one build; replace one to run a learner's function in the reference pipeline."""
+    """The steps of one build; replace one to run a learner's function in the specification's loop."""
 
     tie_key: Callable = tie_key
     nearest_neighbour: Callable | None = None   # None: the window search with `tie_key`
@@ -129,12 +83,12 @@ class Steps:
     compaction: Callable = compaction
     collapse_decision: Callable = collapse_decision
 
-    def search(self, i, boxes, radius, ties):
+    def search(self) -> Callable:
         if self.nearest_neighbour is not None:
-            return self.nearest_neighbour(i, boxes, radius, ties)
+            return self.nearest_neighbour
         if self.pack_key is not None:
-            return packed_search(self.pack_key)(i, boxes, radius, ties)
-        return window_search(i, boxes, radius, ties, self.tie_key)
+            return packed_search(self.pack_key)
+        return functools.partial(nearest_neighbour, tie_key=self.tie_key)
 
 
 @dataclass
@@ -146,74 +100,45 @@ class Progress:
 
 
 def build(boxes: np.ndarray, config, steps: Steps = Steps(), record=None, progress: Progress | None = None) -> BuildOutput:
-    """ploc.reference.spec.sequential.build_sequential with `steps` in place of the reference's steps."""
-    progress = progress if progress is not None else Progress()
-    n = len(boxes)
-    exponent = frame_exponent(boxes)
-    s = frame_scale(exponent)
-    raw = [tuple(F32(v) for v in (*b[0], *b[1])) for b in boxes]
-    in_frame = [tuple(v * s for v in b) for b in raw]
-    frame, codes = morton_codes(in_frame, config.morton_bits, config.morton_extended, config.morton_axes)
-    order = sorted(range(n), key=lambda p: (codes[p], p))
-    if record is not None:
-        record.morton(exponent, frame, np.array(codes, np.uint64), np.array(order, np.int32))
+    """ploc.reference.spec.sequential.build_sequential with `steps` in place of the specification's."""
+    checker = _Checker(progress if progress is not None else Progress())
+    table = sequential.Steps(nearest_neighbour=checker.search(steps.search()), merges_at=steps.merges_at,
+                             compaction=steps.compaction, collapse_decision=steps.collapse_decision)
+    return sequential.build_sequential(boxes, config, record, None, table, observe=checker.observe)
 
-    node_box, node_frame_box = [None] * (2 * n - 1), [None] * (2 * n - 1)
-    left, right = [-1] * (2 * n - 1), [-1] * (2 * n - 1)
-    for i, p in enumerate(order):
-        node_box[n - 1 + i], node_frame_box[n - 1 + i] = raw[p], in_frame[p]
-    clusters = [n - 1 + i for i in range(n)]
-    next_free, k = n - 1, 0
 
-    while len(clusters) > 1:
-        c = len(clusters)
-        row = {"clusters": list(clusters)}
-        progress.iterations.append(row)
-        cluster_boxes = [node_frame_box[node] for node in clusters]
+class _Checker:
+    """Sees each step's output (the specification's `observe` hook) and stops a wrong one."""
 
-        # A row gets each field once the step that makes it has finished (Progress keeps rows).
-        nn, dist = [0] * c, [F32(0)] * c
-        radius = config.radius_at(k)  # Config.radius_schedule ("fixed": config.radius)
-        for i in range(c):
-            j, d = steps.search(i, cluster_boxes, radius, config.ties)
-            if not isinstance(j, (int, np.integer)) or not 0 <= j < c or j == i:
+    def __init__(self, progress: Progress) -> None:
+        self.progress, self.iteration = progress, 0
+
+    def search(self, search: Callable) -> Callable:
+        def checked(i, boxes, radius, ties):
+            if len(self.progress.iterations) == self.iteration:  # an iteration starts: its row, filled as
+                self.progress.iterations.append({})              # steps finish, is kept if one fails
+            found = search(i, boxes, radius, ties)
+            j = found[0] if isinstance(found, tuple) and len(found) == 2 else found
+            if not isinstance(j, (int, np.integer)) or isinstance(j, bool) or not 0 <= j < len(boxes) or j == i:
                 raise StepError("nearest_neighbour", f"the nearest neighbour is {j!r}, not a slot of this "
-                                f"iteration's {c} clusters other than {i}", k, i)
-            nn[i], dist[i] = int(j), d
-        row["nn"], row["distance"] = nn, dist
+                                f"iteration's {len(boxes)} clusters other than {i}", self.iteration, i)
+            return int(j), found[1]
+        return checked
 
-        merging = [bool(steps.merges_at(i, list(nn))) for i in range(c)]
-        _check_merges(merging, nn, k)
-        merges = sum(merging)
-        rank, new_node = 0, [-1] * c
-        for i in range(c):
-            if merging[i]:
-                node = next_free - merges + rank
-                a, b = clusters[i], clusters[nn[i]]
-                left[node], right[node] = a, b
-                node_box[node] = union(node_box[a], node_box[b])
-                node_frame_box[node] = union(node_frame_box[a], node_frame_box[b])
-                new_node[i] = node
-                rank += 1
-        next_free -= merges
-        row["new_node"] = new_node
-
-        next_position, next_clusters = steps.compaction(list(clusters), list(nn), list(new_node))
-        row["next_position"] = list(next_position)
-        _check_compaction(clusters, nn, new_node, merging, next_position, next_clusters, k)
-        if record is not None:
-            record.iteration(clusters, nn, dist, new_node, next_position)
-        clusters = [int(x) for x in next_clusters]
-        k += 1
-
-    lo = np.array([b[:3] for b in node_box], np.float32).reshape(-1, 3)
-    hi = np.array([b[3:] for b in node_box], np.float32).reshape(-1, 3)
-    binary = binary_bvh(lo, hi, np.array(left, np.int32), np.array(right, np.int32), np.array(order, np.int32))
-    if record is not None:
-        record.nodes(lo, hi, binary.left, binary.right)
-    progress.stage = "collapse"
-    bvh = collapse(binary, s, config, steps, record) if config.collapses else binary
-    return BuildOutput(bvh=bvh, binary=binary, iterations=k, frame_exponent=exponent)
+    def observe(self, step: str, k, **arrays) -> None:
+        if step == "nearest_neighbours":
+            self.progress.iterations[-1].update(clusters=list(arrays["clusters"]), nn=list(arrays["nn"]),
+                                                distance=list(arrays["distance"]))
+        elif step == "mutual_merges":
+            _check_merges(arrays["merging"], self.progress.iterations[-1]["nn"], k)
+        elif step == "compaction":
+            row = self.progress.iterations[-1]
+            row["new_node"], row["next_position"] = list(arrays["new_node"]), list(arrays["next_position"])
+            _check_compaction(row["clusters"], row["nn"], row["new_node"], arrays["merging"],
+                              arrays["next_position"], arrays["next_clusters"], k)
+            self.iteration = k + 1
+        elif step == "collapse":
+            self.progress.stage = "collapse"
 
 
 def _check_merges(merging: list[bool], nn: list[int], k: int) -> None:
@@ -259,67 +184,3 @@ def _check_compaction(clusters, nn, new_node, merging, next_position, next_clust
         raise StepError("compaction", "the next cluster array must hold every merged node and every untouched "
                         f"cluster once; it lacks node(s) {lost[:5]}" if lost else
                         "the next cluster array holds a node twice", k)
-
-
-def collapse(binary: Bvh, scale, config, steps: Steps = Steps(), record=None) -> Bvh:
-    """ploc.reference.spec.collapse.collapse_sequential with `steps.collapse_decision` deciding each node."""
-    m = binary.node_count
-    c_t, c_i, max_leaf = F32(config.c_t), F32(config.c_i), config.max_leaf_size
-    left, right = binary.left.tolist(), binary.right.tolist()
-    lo, hi = to_frame(binary.lo, scale), to_frame(binary.hi, scale)
-    size, area = [0] * m, [F32(0)] * m
-    cost_leaf, cost_interior, cost = [F32(0)] * m, [INF] * m, [F32(0)] * m
-    collapsible = [True] * m
-
-    for v in reversed(range(m)):
-        area[v] = surface_area_xyz(*lo[v], *hi[v])
-        if left[v] < 0:
-            size[v] = 1
-            cost_leaf[v] = (c_i * area[v]) * F32(1)
-            cost[v] = cost_leaf[v]
-        else:
-            size[v] = size[left[v]] + size[right[v]]
-            leaf, interior, decision = steps.collapse_decision(area[v], F32(size[v]), cost[left[v]], cost[right[v]],
-                                                               c_t, c_i, max_leaf)
-            cost_leaf[v], cost_interior[v], collapsible[v] = F32(leaf), F32(interior), bool(decision)
-            cost[v] = cost_leaf[v] if collapsible[v] else cost_interior[v]
-
-    state = [STATE_INVALID] * m
-    state[0] = STATE_LEAF if m == 1 else STATE_INTERIOR
-    for v in range(m):
-        if left[v] >= 0 and state[v] == STATE_INTERIOR:
-            for child in (left[v], right[v]):
-                state[child] = STATE_LEAF if collapsible[child] else STATE_INTERIOR
-
-    new_id, kept = [-1] * m, 0
-    for v in range(m):
-        if state[v] != STATE_INVALID:
-            new_id[v], kept = kept, kept + 1
-    out = dict(lo=np.zeros((kept, 3), np.float32), hi=np.zeros((kept, 3), np.float32),
-               left=np.full(kept, -1, np.int32), right=np.full(kept, -1, np.int32),
-               first=np.full(kept, -1, np.int32), count=np.zeros(kept, np.int32), prims=[])
-    for v in range(m):
-        if state[v] == STATE_INVALID:
-            continue
-        u = new_id[v]
-        out["lo"][u], out["hi"][u] = binary.lo[v], binary.hi[v]
-        if state[v] == STATE_INTERIOR:
-            out["left"][u], out["right"][u] = new_id[left[v]], new_id[right[v]]
-        else:
-            out["first"][u], out["count"][u] = len(out["prims"]), size[v]
-            out["prims"].extend(_primitives_left_to_right(binary, v))
-    if record is not None:
-        record.collapse(primitives=size, area=area, cost_leaf=cost_leaf, cost_interior=cost_interior, cost=cost,
-                        collapsible=collapsible, state=state, new_id=new_id)
-    return Bvh(**out)
-
-
-def _primitives_left_to_right(binary: Bvh, v: int) -> list[int]:
-    prims, stack = [], [v]
-    while stack:
-        u = stack.pop()
-        if binary.left[u] < 0:
-            prims.append(int(binary.prims[binary.first[u]]))
-        else:
-            stack += [int(binary.right[u]), int(binary.left[u])]
-    return prims

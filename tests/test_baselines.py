@@ -42,8 +42,8 @@ def random_boxes(seed: int, n: int, grid: bool = False) -> np.ndarray:
 
 
 def test_registered_as_baselines():
-    assert executions.names("baseline") == ["lbvh", "sweep", "exact"]
-    assert not set(executions.names()) & {"lbvh", "sweep", "exact"}, "the equivalence tests must not compare them"
+    assert executions.names("baseline")[:3] == ["lbvh", "sweep", "exact"]  # the paper's others follow
+    assert not set(executions.names()) & set(executions.names("baseline")), "the equivalence tests must not compare them"
 
 
 @pytest.mark.parametrize("impl", ["lbvh", "sweep", "exact"])
@@ -127,7 +127,7 @@ def test_lbvh_matches_the_recursive_radix_split(case):
     n = 2 + 7 * case
     boxes = random_boxes(case, n, grid=case % 2 == 1)  # odd cases: many equal codes
     s = frame_scale(frame_exponent(boxes))
-    _, codes = morton_codes(boxes[:, 0] * s, boxes[:, 1] * s, 30)
+    _, codes = morton_codes(boxes[:, 0] * s, boxes[:, 1] * s, Config(morton_bits=30))
     order = np.lexsort((np.arange(n), codes))
     left, right, pos, root = radix_split_oracle(codes[order])
     expected = canonical_binary(left, right, np.where(pos >= 0, order[np.maximum(pos, 0)], -1), root, boxes)

@@ -128,4 +128,44 @@ def load_bvh(path) -> tuple[Bvh, dict]:
     missing = [name for name, _ in ARRAYS if name not in arrays]
     if missing:
         raise TraceError(f"{path}: BVH file lacks arrays {', '.join(missing)}")
+    check_bvh_arrays(arrays, str(path))
     return Bvh.from_arrays(arrays), meta
+
+
+def check_bvh_arrays(arrays: dict, source: str, prefix: str = "") -> None:
+    """The canonical layout's schema, checked before a Bvh is made from a file (TraceError).
+
+    Exact dtypes (an int64 child above 2^31 is refused, never cast down), shapes (M, 3), (M,) and
+    (N,), child links forming one tree with children after parents (no cycle, see the module
+    docstring), and leaf ranges inside prims. Whether the tree fits its scene (every primitive in
+    one leaf, boxes exact) is the validator's question, not the reader's.
+    """
+    from ploc.reference.spec.errors import TraceError
+    from ploc.reference.spec.trace import check_tree_links
+
+    def fail(text):
+        raise TraceError(f"{source}: {text}")
+
+    for name, dtype in ARRAYS:
+        a = arrays.get(name)
+        if a is None:
+            fail(f"lacks array {prefix}{name}")
+        if a.dtype.str != dtype:
+            fail(f"array {prefix}{name} has dtype {a.dtype.str}, the BVH format needs {dtype}")
+    m, n = len(arrays["left"]), len(arrays["prims"])
+    for name, shape in (("lo", (m, 3)), ("hi", (m, 3)), ("left", (m,)), ("right", (m,)), ("first", (m,)),
+                        ("count", (m,)), ("prims", (n,))):
+        if arrays[name].shape != shape:
+            fail(f"array {prefix}{name} has shape {list(arrays[name].shape)}, expected {list(shape)} "
+                 f"for {m} nodes and {n} primitives")
+    check_tree_links(arrays["left"], arrays["right"], prefix.rstrip("/") or "bvh", source)
+    leaf = arrays["left"] < 0
+    first, count = arrays["first"].astype(np.int64), arrays["count"].astype(np.int64)
+    bad = leaf & ((count < 0) | (first < 0) | (first + count > n))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        fail(f"array {prefix}first/count: leaf {i} holds prims[{first[i]} : {first[i] + count[i]}], outside [0, {n})")
+    bad = (arrays["prims"] < 0) | (arrays["prims"] >= n)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        fail(f"array {prefix}prims: entry {i} is {int(arrays['prims'][i])}, outside [0, {n})")

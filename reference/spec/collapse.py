@@ -31,14 +31,15 @@ from ploc.reference.spec.trace import STATE_INTERIOR, STATE_INVALID, STATE_LEAF
 INF = F32(np.inf)
 
 
-def _decide(area, n, cost_l, cost_r, c_t, c_i, max_leaf):
+def collapse_decision(area, n, cost_l, cost_r, c_t, c_i, max_leaf):
+    """(cost_leaf, cost_interior, collapsible) of one interior node, float32 in this order."""
     cost_leaf = (c_i * area) * n
     cost_interior = ((c_t * area) + cost_l) + cost_r
     collapsible = (n <= max_leaf) if max_leaf is not None else (cost_leaf < cost_interior)
     return cost_leaf, cost_interior, collapsible
 
 
-def collapse_sequential(binary: Bvh, scale: np.float32, config, record=None) -> Bvh:
+def collapse_sequential(binary: Bvh, scale: np.float32, config, record=None, decide=collapse_decision) -> Bvh:
     m = binary.node_count
     n_prims = binary.primitive_count
     c_t, c_i, max_leaf = F32(config.c_t), F32(config.c_i), config.max_leaf_size
@@ -59,8 +60,8 @@ def collapse_sequential(binary: Bvh, scale: np.float32, config, record=None) -> 
             continue
         l, r = left[v], right[v]
         size[v] = size[l] + size[r]
-        cost_leaf[v], cost_interior[v], collapsible[v] = _decide(
-            area[v], F32(size[v]), cost[l], cost[r], c_t, c_i, max_leaf)
+        leaf, interior, decision = decide(area[v], F32(size[v]), cost[l], cost[r], c_t, c_i, max_leaf)
+        cost_leaf[v], cost_interior[v], collapsible[v] = F32(leaf), F32(interior), bool(decision)
         cost[v] = cost_leaf[v] if collapsible[v] else cost_interior[v]
 
     # Top-down: the highest collapsible node on each root path becomes a leaf.
@@ -140,7 +141,7 @@ def collapse_vectorized(binary: Bvh, scale: np.float32, config, batches: list[np
     for ids in batches:  # bottom-up
         l, r = left[ids], right[ids]
         size[ids] = size[l] + size[r]
-        cost_leaf[ids], cost_interior[ids], collapsible[ids] = _decide(
+        cost_leaf[ids], cost_interior[ids], collapsible[ids] = collapse_decision(
             area[ids], size[ids].astype(np.float32), cost[l], cost[r], c_t, c_i, max_leaf)
         cost[ids] = np.where(collapsible[ids], cost_leaf[ids], cost_interior[ids])
 

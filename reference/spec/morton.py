@@ -38,6 +38,9 @@ class MortonFrame:
     scale: np.ndarray  # (3,) 2^k / (hi - lo), or 0 for a flat or degenerate axis
     size_scale: np.float32 = F32(0.0)  # extended codes: 2^S / size of the scene box, else 0
     axes: tuple = (0, 1, 2)  # the axes whose bits make the code, x first (Config.morton_axes)
+    bits: int = 10           # k, the bits of each axis in `axes`
+    morton_bits: int = 30    # the code width (Config.morton_bits)
+    extended: bool = False   # the box size's bits are inserted (Config.morton_extended)
 
 
 def quantisation_scale(extent: np.float32, k: int) -> np.float32:
@@ -62,7 +65,46 @@ def make_frame(centroid_lo: np.ndarray, centroid_hi: np.ndarray, morton_bits: in
     if extended:
         d = np.asarray(box_hi, np.float32) - np.asarray(box_lo, np.float32)
         size_scale = quantisation_scale(box_size(d[0], d[1], d[2]), SIZE_BITS[morton_bits])
-    return MortonFrame(lo=lo, hi=hi, scale=scale, size_scale=size_scale)
+    return MortonFrame(lo=lo, hi=hi, scale=scale, size_scale=size_scale, bits=k, morton_bits=morton_bits,
+                       extended=extended)
+
+
+def frame_for(config, centroid_lo, centroid_hi, box_lo=None, box_hi=None) -> MortonFrame:
+    """The code layout of a build, chosen once from its Config and the scene's bounds.
+
+    Every option of step 2 is decided here, so the step itself stays the paper's three lines:
+    plain codes (`morton_bits // 3` bits per axis); extended codes (Config.morton_extended: the
+    scene box's size sets the size scale); flat axes left out (Config.morton_axes = "nonflat": their
+    bits go to the axes that spread). GPU executions compute the bounds themselves and call this
+    on the host, so every execution quantises with the same float32 scales."""
+    if config.morton_extended:
+        return make_frame(centroid_lo, centroid_hi, config.morton_bits, True, box_lo, box_hi)
+    frame = make_frame(centroid_lo, centroid_hi, config.morton_bits)
+    return without_flat_axes(frame, config.morton_bits) if config.morton_axes == "nonflat" else frame
+
+
+def code(frame: MortonFrame, c, box) -> int:
+    """Step 2 for one primitive: centroid `c` quantised per axis and interleaved (sequential form).
+    `box` (lx, ly, lz, hx, hy, hz) is read only for extended codes."""
+    q = [quantise(c[a], frame.lo[a], frame.scale[a], frame.bits) for a in frame.axes]
+    value = interleave_axes(q, frame.bits)
+    if frame.extended:  # the box size's cell, its bits inserted into the code
+        size = box_size(box[3] - box[0], box[4] - box[1], box[5] - box[2])
+        value = insert_size_bits(value, quantise(size, F32(0.0), frame.size_scale, SIZE_BITS[frame.morton_bits]),
+                                 frame.morton_bits)
+    return value
+
+
+def codes(frame: MortonFrame, c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Step 2 for every primitive (vectorized form of `code`): (N, 3) centroids -> (N,) uint64."""
+    if len(frame.axes) < 3:
+        return codes_array_axes(c, frame, frame.morton_bits)
+    out = codes_array(c, frame, frame.morton_bits, frame.extended)
+    if frame.extended:
+        d = hi - lo
+        cells = size_cells_array(box_size(d[:, 0], d[:, 1], d[:, 2]), frame, frame.morton_bits)
+        out = insert_size_bits_array(out, cells, frame.morton_bits)
+    return out
 
 
 def box_size(dx, dy, dz):
@@ -162,7 +204,8 @@ def without_flat_axes(frame: MortonFrame, morton_bits: int) -> MortonFrame:
     k = morton_bits // len(axes) if axes else 0
     extent = frame.hi - frame.lo
     scale = np.array([quantisation_scale(extent[a], k) if a in axes else F32(0.0) for a in range(3)], np.float32)
-    return MortonFrame(lo=frame.lo, hi=frame.hi, scale=scale, size_scale=frame.size_scale, axes=axes)
+    return MortonFrame(lo=frame.lo, hi=frame.hi, scale=scale, size_scale=frame.size_scale, axes=axes, bits=k,
+                       morton_bits=morton_bits, extended=frame.extended)
 
 
 def axis_bits(frame: MortonFrame, morton_bits: int) -> int:

@@ -38,6 +38,7 @@ from ploc.reference.spec.archive import read_archive, write_archive
 from ploc.reference.spec.bvh import ARRAYS as BVH_ARRAYS
 from ploc.reference.spec.bvh import Bvh
 from ploc.reference.spec.config import Config
+from ploc.reference.spec.errors import TraceError
 
 FORMAT = "ploc-trace"
 VERSION = 1
@@ -92,8 +93,132 @@ class Trace:
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Trace":
+        """Read and check a trace file: any TraceError names the file and the first bad entry."""
         meta, arrays = read_archive(path, FORMAT, VERSION)
+        check_trace(meta, arrays, os.fspath(path))
         return cls(meta, arrays)
+
+
+# The schema every reader relies on (docs/trace-format.md): dtypes and lengths by N (primitives),
+# M = 2N - 1 (binary nodes), K (iterations) and S (the iteration entries); checked before any
+# array is used, so a viewer may index and walk the arrays without bounds checks or a cycle guard.
+def _schema(n: int, k: int, s: int) -> dict[str, tuple[str, tuple[int, ...]]]:
+    m = 2 * n - 1
+    schema = {"frame/exponent": ("<i4", (1,)), "morton/frame_lo": ("<f4", (3,)), "morton/frame_hi": ("<f4", (3,)),
+              "morton/frame_scale": ("<f4", (3,)), "morton/codes": ("<u8", (n,)), "sort/order": ("<i4", (n,)),
+              "nodes/lo": ("<f4", (m, 3)), "nodes/hi": ("<f4", (m, 3)), "nodes/left": ("<i4", (m,)),
+              "nodes/right": ("<i4", (m,)), "iterations/offsets": ("<i8", (k + 1,))}
+    schema.update({f"iterations/{f}": ("<f4" if f == "distance" else "<i4", (s,)) for f in ITERATION_FIELDS})
+    return schema
+
+
+COLLAPSE_DTYPES = dict(primitives="<i4", area="<f4", cost_leaf="<f4", cost_interior="<f4", cost="<f4",
+                       collapsible="|u1", state="|u1", new_id="<i4")
+
+
+def _fail(source: str, text: str):
+    raise TraceError(f"{source}: {text}")
+
+
+def _first(mask: np.ndarray) -> int:
+    return int(np.flatnonzero(mask)[0])
+
+
+def _check_array(arrays, name, dtype, shape, source) -> np.ndarray:
+    if name not in arrays:
+        _fail(source, f"trace lacks array {name}")
+    a = arrays[name]
+    if a.dtype.str != dtype or a.shape != shape:
+        _fail(source, f"array {name} is {a.dtype.str}{list(a.shape)}, the trace format needs {dtype}{list(shape)}")
+    return a
+
+
+def _check_range(a: np.ndarray, low, high, name: str, source: str, what: str = "entry") -> None:
+    """low <= a < high elementwise (low, high scalars or arrays); names the first entry outside."""
+    bad = (a < low) | (a >= high)
+    if bad.any():
+        i = _first(bad)
+        lo = low if np.ndim(low) == 0 else low[i]
+        hi = high if np.ndim(high) == 0 else high[i]
+        _fail(source, f"array {name}: {what} {i} is {int(a[i])}, outside [{int(lo)}, {int(hi)})")
+
+
+def check_tree_links(left: np.ndarray, right: np.ndarray, name: str, source: str) -> None:
+    """Child links that form one tree rooted at 0: -1 on both sides for a leaf, else two children
+    with larger indices than their parent (so no cycle), each node but the root with one parent."""
+    m = len(left)
+    if m == 0:
+        _fail(source, f"array {name}/left is empty (a tree has a root)")
+    leaf = left < 0
+    if np.any(leaf != (right < 0)):
+        _fail(source, f"array {name}: node {_first(leaf != (right < 0))} has exactly one child")
+    own = np.arange(m)
+    for side, child in (("left", left), ("right", right)):
+        bad = ~leaf & ((child <= own) | (child >= m))
+        if bad.any():
+            i = _first(bad)
+            _fail(source, f"array {name}/{side}: node {i} has child {int(child[i])}, not in ({i}, {m}) "
+                          f"(a child index is larger than its parent's; a cycle or an out-of-range link)")
+        if np.any(leaf & (child != -1)):
+            i = _first(leaf & (child != -1))
+            _fail(source, f"array {name}/{side}: leaf {i} has child {int(child[i])}, expected -1")
+    parents = np.bincount(np.concatenate([left[~leaf], right[~leaf]]), minlength=m)
+    bad = parents[1:] != 1
+    if bad.any():
+        i = _first(bad) + 1
+        _fail(source, f"array {name}: node {i} has {int(parents[i])} parents (a tree gives each node but the root one)")
+
+
+def check_trace(meta: dict, arrays: dict[str, np.ndarray], source: str) -> None:
+    """Check a trace's meta and arrays against the format before anything reads them (TraceError)."""
+    from ploc.reference.spec.bvh import check_bvh_arrays
+    from ploc.reference.spec.errors import ConfigError
+
+    for key, kind in (("primitives", int), ("iterations", int), ("execution", str), ("digest", str), ("config", dict)):
+        value = meta.get(key)
+        if type(value) is not kind:
+            _fail(source, f"meta.json {key!r} is {value!r}, expected a {kind.__name__}")
+    n, k = meta["primitives"], meta["iterations"]
+    if n < 1 or k < 0:
+        _fail(source, f"meta.json says {n} primitives and {k} iterations")
+    try:
+        Config.from_json(meta["config"])
+    except (ConfigError, TypeError) as e:
+        _fail(source, f"meta.json config: {e}")
+    if "iterations/offsets" not in arrays:
+        _fail(source, "trace lacks array iterations/offsets")
+    offsets = arrays["iterations/offsets"]
+    s = int(offsets[-1]) if offsets.ndim == 1 and len(offsets) and offsets.dtype.kind == "i" else -1
+    for name, (dtype, shape) in _schema(n, k, max(s, 0)).items():
+        _check_array(arrays, name, dtype, shape, source)
+    counts = np.diff(offsets)
+    if offsets[0] != 0 or np.any(counts < 2):
+        _fail(source, f"array iterations/offsets {offsets[:8].tolist()}... must start at 0 and grow by at "
+                      f"least 2 clusters per iteration")
+    if k and counts[0] != n:
+        _fail(source, f"array iterations/offsets: iteration 0 has {int(counts[0])} clusters for {n} primitives")
+    _check_range(arrays["sort/order"], 0, n, "sort/order", source, "position")
+    if np.any(np.bincount(arrays["sort/order"], minlength=n) != 1):
+        _fail(source, "array sort/order is not a permutation of the primitives")
+    check_tree_links(arrays["nodes/left"], arrays["nodes/right"], "nodes", source)
+    if np.any(arrays["nodes/left"][: n - 1] < 0) or np.any(arrays["nodes/left"][n - 1:] >= 0):
+        _fail(source, f"array nodes/left: nodes 0 .. {n - 2} must be interior and {n - 1} .. {2 * n - 2} leaves")
+    if k:
+        count = np.repeat(counts, counts)
+        following = np.repeat(np.append(counts[1:], 1), counts)
+        _check_range(arrays["iterations/clusters"], 0, 2 * n - 1, "iterations/clusters", source)
+        _check_range(arrays["iterations/nn"], -1, count, "iterations/nn", source)
+        _check_range(arrays["iterations/new_node"], -1, 2 * n - 1, "iterations/new_node", source)
+        _check_range(arrays["iterations/next_position"], -1, following, "iterations/next_position", source)
+    present = [f for f in COLLAPSE_FIELDS if f"collapse/{f}" in arrays]
+    if present:
+        for f in COLLAPSE_FIELDS:
+            _check_array(arrays, f"collapse/{f}", COLLAPSE_DTYPES[f], (2 * n - 1,), source)
+        _check_range(arrays["collapse/state"], 0, 3, "collapse/state", source, "node")
+        _check_range(arrays["collapse/new_id"], -1, 2 * n - 1, "collapse/new_id", source, "node")
+    if "scene/triangles" in arrays:
+        _check_array(arrays, "scene/triangles", "<f4", (n, 3, 3), source)
+    check_bvh_arrays({name: arrays.get(f"bvh/{name}") for name, _ in BVH_ARRAYS}, source, prefix="bvh/")
 
 
 class TraceRecorder:

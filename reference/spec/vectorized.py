@@ -1,6 +1,7 @@
 """Vectorized PLOC: the numpy twin of sequential.py, one array operation per step.
 
-Each step does per array what one GPU thread does per cluster, so this file is also the map from
+Each step is a function named as in sequential.py (morton_codes, sort, nearest_neighbours,
+mutual_merges, compaction) and does per array what one GPU thread does per cluster, so this file is also the map from
 the specification to the GPU kernels. It must stay bit-identical to sequential.py: the same
 float32 formulas from geometry.py in the same order, the same tie rules, the same scans.
 
@@ -26,21 +27,16 @@ def union_area(lo_a, hi_a, lo_b, hi_b):
     return surface_area(np.minimum(lo_a, lo_b), np.maximum(hi_a, hi_b))
 
 
-def morton_codes(frame_lo: np.ndarray, frame_hi: np.ndarray, morton_bits: int, extended: bool = False,
-                 axes: str = "all"):
+def morton_codes(frame_lo: np.ndarray, frame_hi: np.ndarray, config) -> tuple[morton.MortonFrame, np.ndarray]:
+    """Step 2 (sequential.morton_codes): the layout chosen once, then every code at once."""
     c = centroid(frame_lo, frame_hi)
-    if not extended:
-        frame = morton.make_frame(c.min(axis=0), c.max(axis=0), morton_bits)
-        if axes == "nonflat":  # Config.morton_axes: mirrors sequential.morton_codes
-            frame = morton.without_flat_axes(frame, morton_bits)
-            if len(frame.axes) < 3:
-                return frame, morton.codes_array_axes(c, frame, morton_bits)
-        return frame, morton.codes_array(c, frame, morton_bits)
-    # Config.morton_extended (Vinkler et al. 2017): mirrors sequential.morton_codes.
-    frame = morton.make_frame(c.min(axis=0), c.max(axis=0), morton_bits, True, frame_lo.min(axis=0), frame_hi.max(axis=0))
-    d = frame_hi - frame_lo
-    cells = morton.size_cells_array(morton.box_size(d[:, 0], d[:, 1], d[:, 2]), frame, morton_bits)
-    return frame, morton.insert_size_bits_array(morton.codes_array(c, frame, morton_bits, True), cells, morton_bits)
+    frame = morton.frame_for(config, c.min(axis=0), c.max(axis=0), frame_lo.min(axis=0), frame_hi.max(axis=0))
+    return frame, morton.codes(frame, c, frame_lo, frame_hi)
+
+
+def sort(codes: np.ndarray) -> np.ndarray:
+    """Step 3 (sequential.sort): indices by (code, index); a GPU does this with a stable radix sort."""
+    return np.lexsort((np.arange(len(codes)), codes)).astype(np.int32)
 
 
 def nearest_neighbours(lo: np.ndarray, hi: np.ndarray, radius: int, ties: str):
@@ -75,6 +71,22 @@ def nearest_neighbours(lo: np.ndarray, hi: np.ndarray, radius: int, ties: str):
     return nn, best
 
 
+def mutual_merges(nn: np.ndarray, next_free: int):
+    """Step 4b (sequential.mutual_merges): merge flags, then ids by an exclusive prefix scan."""
+    slots = np.arange(len(nn))
+    merging = (nn[nn] == slots) & (slots < nn)
+    merges = int(np.count_nonzero(merging))
+    assert merges >= 1, "both tie rules guarantee a mutual pair in every iteration"
+    rank = np.cumsum(merging) - merging
+    return merging, np.where(merging, next_free - merges + rank, -1), merges
+
+
+def compaction(nn: np.ndarray, merging: np.ndarray) -> np.ndarray:
+    """Step 4c (sequential.compaction): next_position, an exclusive scan over the kept slots."""
+    kept = ~merging[nn] | (nn[nn] != np.arange(len(nn)))  # emptied: the partner created the node
+    return np.where(kept, np.cumsum(kept) - 1, -1)
+
+
 def build_vectorized(boxes: np.ndarray, config, record=None, progress=None) -> BuildOutput:
     n = len(boxes)
     exponent = frame_exponent(boxes)
@@ -82,8 +94,8 @@ def build_vectorized(boxes: np.ndarray, config, record=None, progress=None) -> B
     lo, hi = boxes[:, 0], boxes[:, 1]
     frame_lo, frame_hi = lo * s, hi * s
 
-    frame, codes = morton_codes(frame_lo, frame_hi, config.morton_bits, config.morton_extended, config.morton_axes)
-    order = np.lexsort((np.arange(n), codes)).astype(np.int32)
+    frame, codes = morton_codes(frame_lo, frame_hi, config)  # step 2
+    order = sort(codes)                                        # step 3
     if record is not None:
         record.morton(exponent, frame, codes, order)
 
@@ -95,18 +107,10 @@ def build_vectorized(boxes: np.ndarray, config, record=None, progress=None) -> B
     c_lo, c_hi = frame_lo[order], frame_hi[order]  # cluster boxes in the normalised frame
     next_free, batches = n - 1, []
 
-    while len(clusters) > 1:
-        c = len(clusters)
+    while len(clusters) > 1:  # step 4
         # Config.radius_schedule: the radius of this iteration ("fixed": config.radius).
         nn, dist = nearest_neighbours(c_lo, c_hi, config.radius_at(len(batches)), config.ties)
-
-        slots = np.arange(c)
-        mutual = nn[nn] == slots
-        merging = mutual & (slots < nn)
-        merges = int(np.count_nonzero(merging))
-        assert merges >= 1, "both tie rules guarantee a mutual pair in every iteration"
-        rank = np.cumsum(merging) - merging
-        new_node = np.where(merging, next_free - merges + rank, -1)
+        merging, new_node, merges = mutual_merges(nn, next_free)
         i = np.flatnonzero(merging)
         ids, a, b = new_node[i], clusters[i], clusters[nn[i]]
         left[ids], right[ids] = a, b
@@ -115,10 +119,10 @@ def build_vectorized(boxes: np.ndarray, config, record=None, progress=None) -> B
         batches.append(ids)
         next_free -= merges
 
-        kept = ~(mutual & (slots > nn))
-        next_position = np.where(kept, np.cumsum(kept) - 1, -1)
+        next_position = compaction(nn, merging)
         if record is not None:
             record.iteration(clusters, nn, dist, new_node, next_position)
+        kept = next_position >= 0
         clusters = np.where(merging, new_node, clusters)[kept]
         c_lo, c_hi = c_lo[kept], c_hi[kept]
         if progress is not None:

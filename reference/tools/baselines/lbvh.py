@@ -89,8 +89,7 @@ def build_lbvh(boxes: np.ndarray, config, record=None, progress=None):
     if n == 1:
         return single_primitive(boxes, config)
     s = frame_scale(frame_exponent(boxes))
-    _, codes = morton_codes(boxes[:, 0] * s, boxes[:, 1] * s, config.morton_bits, config.morton_extended,
-                            config.morton_axes)
+    _, codes = morton_codes(boxes[:, 0] * s, boxes[:, 1] * s, config)
     order = np.lexsort((np.arange(n), codes))
     left_int, right_int = radix_tree(codes[order])
     m = 2 * n - 1
