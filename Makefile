@@ -1,6 +1,7 @@
 # PLOC Lab: two commands do all the set-up on a fresh Debian or Ubuntu machine.
 #   make demo   build the embedded default scene, print a report, write the BVH, trace and a picture
 #   make test   the whole test suite (PLOC_STRICT=1 turns skips for missing dependencies into failures)
+#   make contracts  the import layers (who may import whom), checked by import-linter
 
 PYTHON ?= python3
 VENV := .venv
@@ -9,7 +10,7 @@ STAMP := $(VENV)/.ploc-installed
 APT_PACKAGES := $(shell grep -v '^\#' .ci/apt-packages.txt)
 JOBS ?= 2
 
-.PHONY: demo test setup system-packages clean
+.PHONY: demo test setup system-packages clean contracts
 .DEFAULT_GOAL := demo
 
 # Each component adds its build steps to these lists in its own fragment (gpu/cuda/build.mk, ...):
@@ -26,6 +27,10 @@ test: $(STAMP) $(TEST_PREREQS)
 	$(BIN)/python -m pytest -n $(JOBS) --dist loadgroup
 
 setup: $(STAMP)
+
+# The import layers of design.md (pyproject.toml, [tool.importlinter]): the contracts, kept or broken.
+contracts: $(STAMP)
+	$(BIN)/lint-imports --config pyproject.toml
 
 # Debian packages: installed when we are root, otherwise named so the user can install them.
 system-packages:

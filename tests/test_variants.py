@@ -1,4 +1,4 @@
-"""The two PLOC options of the seed's future work (issue 3, item 5), in both reference executions.
+"""Two PLOC options beyond the paper (a growing radius; extended Morton codes, Vinkler et al. 2017), in both reference executions.
 
 - radius_schedule="grow": radius 1 for the first GROW_WARMUP iterations, then one more per
   iteration up to `radius` (Config.radius_at);

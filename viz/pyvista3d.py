@@ -62,7 +62,7 @@ def mesh(trace, pv=None):
     if tris is not None:
         primitive = np.arange(len(tris))
     else:
-        from ploc.reference.tools.scenes.builtin import box_triangles
+        from ploc.reference.spec.scene import box_triangles
 
         d = data(trace)
         leaves = np.arange(trace.primitives - 1, 2 * trace.primitives - 1)
@@ -90,12 +90,12 @@ def boxes_polydata(lo: np.ndarray, hi: np.ndarray, pv=None):
 def add_clusters(plotter, trace, iteration: int | None = None, pv=None) -> dict:
     """The mesh, each primitive coloured by its cluster at the start of `iteration` (default: the
     middle one)."""
-    from ploc.viz.steps import Step
+    from ploc.viz.steps import NEAREST_NEIGHBOURS, Step
 
     pv = pv or _pyvista(True)
     if iteration is None:
         iteration = trace.iterations // 2
-    k = iteration_shown(trace, Step("search", iteration)) if trace.iterations else None
+    k = iteration_shown(trace, Step(NEAREST_NEIGHBOURS, iteration)) if trace.iterations else None
     poly = mesh(trace, pv)
     if k is None:  # a single primitive: one cluster
         labels = np.zeros(poly.n_cells, np.int64)

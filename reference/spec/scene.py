@@ -123,3 +123,30 @@ class Scene:
 
     def __repr__(self) -> str:
         return f"Scene({self.name!r}, {len(self)} {self.kind})"
+
+
+# A box as triangles (to draw box primitives, or to build box-shaped scenes).
+# The 8 corners of a box, corner c taking hi on axis k when bit k of c is set:
+#        6-------7
+#       /|      /|     z
+#      4-------5 |     |  y
+#      | 2-----|-3     | /
+#      |/      |/      |/
+#      0-------1       +---- x
+# and its 12 triangles, two per face, wound counter-clockwise seen from outside.
+_CORNER_BITS = (np.arange(8)[:, None] >> np.arange(3)[None, :]) & 1 == 1
+_BOX_TRIANGLES = np.array([
+    [0, 2, 1], [1, 2, 3],  # z = lo
+    [4, 5, 6], [5, 7, 6],  # z = hi
+    [0, 1, 4], [1, 5, 4],  # y = lo
+    [2, 6, 3], [3, 6, 7],  # y = hi
+    [0, 4, 2], [2, 4, 6],  # x = lo
+    [1, 3, 5], [3, 7, 5],  # x = hi
+])
+
+
+def box_triangles(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(M, 3) lo and hi corners -> (12 M, 3, 3) triangles, 12 per box, box by box."""
+    lo, hi = np.atleast_2d(lo), np.atleast_2d(hi)
+    corners = np.where(_CORNER_BITS[None], hi[:, None, :], lo[:, None, :])  # (M, 8, 3)
+    return corners[:, _BOX_TRIANGLES].reshape(-1, 3, 3)

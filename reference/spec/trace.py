@@ -45,6 +45,19 @@ VERSION = 1
 ITERATION_FIELDS = ("clusters", "nn", "distance", "new_node", "next_position")
 COLLAPSE_FIELDS = ("primitives", "area", "cost_leaf", "cost_interior", "cost", "collapsible", "state", "new_id")
 STATE_INVALID, STATE_INTERIOR, STATE_LEAF = 0, 1, 2
+# Which step (steps.py) records each array: the trace is the steps' output, in their vocabulary.
+STEP_OF = {
+    "frame/exponent": "boxes",
+    "morton/frame_lo": "morton_codes", "morton/frame_hi": "morton_codes", "morton/frame_scale": "morton_codes",
+    "morton/codes": "morton_codes",
+    "sort/order": "sort",
+    "iterations/offsets": "compaction", "iterations/clusters": "compaction",
+    "iterations/nn": "nearest_neighbours", "iterations/distance": "nearest_neighbours",
+    "iterations/new_node": "mutual_merges", "nodes/lo": "mutual_merges", "nodes/hi": "mutual_merges",
+    "nodes/left": "mutual_merges", "nodes/right": "mutual_merges",
+    "iterations/next_position": "compaction",
+    **{f"collapse/{f}": "collapse" for f in COLLAPSE_FIELDS},
+}
 
 
 @dataclass

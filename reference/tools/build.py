@@ -69,8 +69,13 @@ def build(scene, config: Config | None = None, impl: str = "auto", record: bool 
         from ploc.reference.spec.errors import ConfigError
 
         raise ConfigError(f"execution {plan.impl} is not available here: {reason}")
-    run = execution.load()
     run_config = plan.run_config
+    refusal = execution.refusal(run_config)
+    if refusal:
+        from ploc.reference.spec.errors import ConfigError
+
+        raise ConfigError(refusal)
+    run = execution.load()
     recorder = TraceRecorder() if record else None
     start = time.perf_counter()
     output = run(boxes, run_config, recorder, progress)

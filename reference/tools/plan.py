@@ -120,19 +120,9 @@ def _auto_impl(n: int, run_config: Config) -> tuple[str, str]:
     return "vectorized", f"auto: the fastest execution available here{passed_over}"
 
 
-_PROBE_BOXES = np.array([[[0, 0, 0], [1, 1, 1]], [[2, 0, 0], [3, 1, 1]], [[0, 2, 0], [1, 3, 1]]], np.float32)
-
-
 def _refusal(name: str, run_config: Config) -> str | None:
-    """What execution `name` says when given this config (a ConfigError for an option it does not
-    implement), found by building three boxes; None when it accepts."""
-    from ploc.reference.spec.errors import ConfigError
-
-    try:
-        executions.get(name).load()(_PROBE_BOXES, run_config.replace(radius=min(run_config.radius, 2)), None, None)
-    except ConfigError as error:
-        return str(error)
-    return None
+    """What execution `name` declares about this config (executions.Execution.refusal)."""
+    return executions.get(name).refusal(run_config)
 
 
 class _MortonProbe:
@@ -225,7 +215,6 @@ def _choose_morton_axes(config, auto, probe, decisions, measurements) -> Config:
         return config
     decisions.append((f"flat axis {names} left out of the codes", f"{'auto: ' if auto else ''}{gain}"))
     return config.replace(morton_axes="nonflat")
-    return config
 
 
 def _choose_collapse(config, n, probe, decisions, measurements) -> bool:

@@ -1,7 +1,7 @@
 """`ploc bench`: run time against error, measured side by side in one run.
 
-Scenes x methods x repeats: PLOC over a range of radii and both leaf modes (and the item-5
-variants: a growing radius, extended Morton codes), every other registered PLOC execution, the
+Scenes x methods x repeats: PLOC over a range of radii and both leaf modes (and the
+option variants: a growing radius, extended Morton codes), every other registered PLOC execution, the
 baselines (LBVH, full-sweep SAH, exact agglomerative clustering on small scenes) and Embree at
 low, medium and high quality. Each method's tree is validated, costed (SAH, ray-cast cost from
 the traversal, Morton-window error for PLOC) and its hits checked against Embree's on every ray;

@@ -1,7 +1,7 @@
 """What `ploc bench` measures: one Method per row of its table.
 
 - PLOC, the vectorized reference execution (the fastest PLOC execution every machine has), for
-  each radius r and leaf mode; the item-5 variants (radius_schedule="grow", morton_extended=True)
+  each radius r and leaf mode; the option variants (radius_schedule="grow", morton_extended=True)
   at the same radii with adaptive leaves, so each is read against plain PLOC at the same r.
 - Every other registered PLOC execution that is available here (native, GPU ...), at the
   paper's r = 14 (the native build, the fast one, at every radius); it must build the

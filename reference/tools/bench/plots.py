@@ -4,7 +4,7 @@
   the SAH's own weights on the measured counts), every method a point, the Pareto front (no other
   method both faster and cheaper) drawn as a step line through ringed points;
 - SAH cost against the radius r, one panel per scene: PLOC with both leaf modes and the two
-  item-5 variants, the baselines as horizontal lines.
+  option variants (a growing radius, extended Morton codes), the baselines as horizontal lines.
 Every figure carries the machine caption (CPU, cores, threads) and the date.
 """
 

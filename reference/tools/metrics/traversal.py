@@ -135,10 +135,9 @@ def backend():
     native = executions.REGISTRY.get("native")
     if native is not None and native.unavailable() is None:
         try:
-            from ploc.gpu.cuda import native as module
-
-            if hasattr(module, "trace_rays"):
-                return "native", module.trace_rays
-        except ImportError:
-            pass
+            rays = native.load_rays()
+        except (ImportError, AttributeError):
+            rays = None
+        if rays is not None:
+            return "native", rays
     return "numpy", trace_rays

@@ -18,7 +18,7 @@ import numpy as np
 
 from ploc.reference.spec.config import Config
 from ploc.reference.spec.geometry import surface_area
-from ploc.reference.tools.scenes.builtin import box_triangles
+from ploc.reference.spec.scene import box_triangles
 
 F32_MAX = float(np.finfo(np.float32).max)
 F32_TINY = float(np.finfo(np.float32).tiny)  # smallest normal float32, 2^-126
