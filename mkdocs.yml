@@ -1,12 +1,12 @@
 # The PLOC Lab site. Build: `make docs-build` (figures from real traces, then mkdocs build --strict);
-# build and serve on 127.0.0.1: `make docs`. Offline by design: no web fonts, no CDN scripts; the
+# build and serve on 127.0.0.1: `make docs`; or open site/index.html from disk (offline plugin). Offline by design: no web fonts, no CDN scripts; the
 # tests (tests/test_docs.py) load every page in Chromium and fail on any request that leaves 127.0.0.1.
 site_name: PLOC Lab
 site_description: Learn, debug and use PLOC, Parallel Locally-Ordered Clustering for BVH construction
 docs_dir: docs
 site_dir: site
 strict: true
-use_directory_urls: true
+use_directory_urls: false   # pages as NAME.html, so links work from file:// (no server)
 
 exclude_docs: |
   tools/
@@ -23,6 +23,7 @@ hooks:
 
 extra_css:
   - stylesheets/extra.css
+  - stylesheets/lessons.css
 
 validation:
   omitted_files: warn
@@ -49,6 +50,7 @@ theme:
 
 plugins:
   - search
+  - offline                   # search and navigation from file://: the site works opened from disk
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -99,10 +101,13 @@ nav:
       - lessons/06_gpu_versions.md
       - lessons/07_robustness_and_ties.md
       - lessons/08_traces_and_debugging.md
+      - lessons/09_rays_and_the_sah.md
+      - lessons/10_history.md
   - Design:
       - Executions and their equivalence: executions.md
       - Trace format: trace-format.md
       - Numerical robustness: robustness.md
+      - How we know it is right: how-we-know.md
   - Reference:
       - Command line: reference/cli.md
       - "Python API: reference": reference/api-reference.md

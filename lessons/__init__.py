@@ -77,6 +77,8 @@ LESSONS = (
            Exercise("tie_key", "tie_key", "07_tie_key.py",
                     "the tie rules: which candidate wins at equal distance")),
     Lesson(8, "traces_and_debugging", "Reading a trace and debugging a build"),
+    Lesson(9, "rays_and_the_sah", "Tracing rays: the SAH predicts what rays pay"),
+    Lesson(10, "history", "From Walter et al. to H-PLOC: a short history"),
 )
 
 

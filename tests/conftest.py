@@ -1,8 +1,13 @@
 """Shared fixtures and strict mode.
 
 PLOC_STRICT=1 (set by .ci/run) turns every skip into a failure, except for tests marked `gpu`
-(they need a CUDA GPU, which CI does not have): a missing dependency or a missing shared scene
-must not pass silently there.
+whose reason is that no usable CUDA device is present (CI has none): a missing dependency, a
+missing shared scene or an unbuilt module must not pass silently, in a GPU-marked test either.
+A test that compares executions takes them from `runnable_executions`, which in strict mode fails
+instead of dropping one that cannot run.
+
+PLOC_EXECUTIONS=a,b (used by tests/mutation/run.py) narrows the parametrized executions to those
+named, so a bug planted in the Python builds is judged by the independent oracles alone.
 """
 
 from __future__ import annotations
@@ -18,14 +23,37 @@ from ploc.reference import build
 from ploc.reference.tools.scenes import shared_scenes_dir
 
 STRICT = os.environ.get("PLOC_STRICT") == "1"
+# The probe's words for "this machine has no usable GPU" (ploc.gpu.cuda.native.cuda_unavailable).
+NO_GPU_REASONS = ("no CUDA device", "CUDA device of compute capability")
+ONLY_EXECUTIONS = [n for n in os.environ.get("PLOC_EXECUTIONS", "").split(",") if n]
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "mutation: the planted-bug run (tests/mutation/run.py); on demand only")
+
+
+def pytest_collection_modifyitems(config, items):
+    """The planted-bug run takes minutes: it runs only when asked for (`-m mutation`)."""
+    if "mutation" in (config.option.markexpr or ""):
+        return
+    kept = [item for item in items if item.get_closest_marker("mutation") is None]
+    if len(kept) < len(items):
+        config.hook.pytest_deselected(items=[item for item in items if item.get_closest_marker("mutation")])
+        items[:] = kept
+
+
+def _skip_allowed(item, reason: str) -> bool:
+    return item.get_closest_marker("gpu") is not None and any(r in reason for r in NO_GPU_REASONS)
 
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     outcome = yield
     report = outcome.get_result()
-    if STRICT and report.skipped and item.get_closest_marker("gpu") is None:
+    if STRICT and report.skipped:
         reason = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        if _skip_allowed(item, reason):
+            return
         report.outcome = "failed"
         report.longrepr = f"strict mode (PLOC_STRICT=1): this test may not skip: {reason}"
 
@@ -59,6 +87,8 @@ def execution_params(include_sequential: bool = True) -> list:
     for name in executions.names():
         if name == "sequential" and not include_sequential:
             continue
+        if ONLY_EXECUTIONS and name not in ONLY_EXECUTIONS:
+            continue
         marks = [pytest.mark.gpu] if executions.get(name).needs_gpu else []
         params.append(pytest.param(name, marks=marks, id=name))
     return params
@@ -71,6 +101,27 @@ def require_execution(name: str) -> None:
     reason = executions.get(name).unavailable()
     if reason:
         pytest.skip(f"{name} unavailable: {reason}")
+
+
+def runnable_executions() -> list[str]:
+    """Every registered PLOC execution that can run here. One that cannot is dropped only when it
+    needs a GPU and none is present; anything else (an unbuilt module, a missing driver library)
+    fails in strict mode and is reported as a skip otherwise, never dropped in silence."""
+    from ploc.reference.tools import executions
+
+    names, missing = [], []
+    for name in executions.names():
+        if ONLY_EXECUTIONS and name not in ONLY_EXECUTIONS:
+            continue
+        reason = executions.get(name).unavailable()
+        if reason is None:
+            names.append(name)
+        elif not (executions.get(name).needs_gpu and any(r in reason for r in NO_GPU_REASONS)):
+            missing.append(f"{name}: {reason}")
+    if missing:
+        message = "executions that cannot run here: " + "; ".join(missing)
+        pytest.fail(message) if STRICT else pytest.skip(message)
+    return names
 
 
 @pytest.fixture

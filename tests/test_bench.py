@@ -60,9 +60,15 @@ def test_quick_bench_writes_plots(quick_run):
     _, summary, out = quick_run
     names = {p.rsplit("/", 1)[-1] for p in summary["plots"]}
     assert {"bench-city.png", "bench-teapot.png", "bench-sah-vs-radius.png"} <= names
+    from tests.oracles.pictures import distinct_colours, ink, load_rgb
+
     for name in names:
-        data = (out / name).read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) < 200_000
+        assert (out / name).stat().st_size < 200_000
+        picture = load_rgb(out / name)  # decodes as a PNG
+        # Content: axes, labels and coloured series, not an empty canvas or one flat colour.
+        assert ink(picture) > 0.02 and distinct_colours(picture) > 30, f"{name} looks empty"
+        colourful = (picture.max(axis=2) - picture.min(axis=2)) > 60  # saturated pixels: the series
+        assert colourful.sum() > 200, f"{name}: no coloured series drawn"
 
 
 def test_table_lists_every_measured_method(quick_run):

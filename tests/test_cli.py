@@ -118,4 +118,9 @@ def test_demo_writes_its_files(tmp_path, capsys):
     for name in ("city-1.bvh", "city-adaptive.bvh", "city.trace", "city-clusters.png"):
         assert (tmp_path / name).stat().st_size > 0, name
         assert name in out
-    assert (tmp_path / "city-clusters.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from tests.oracles.pictures import distinct_colours, ink, load_rgb
+
+    # Content, not a header: the clusters are drawn in Morton-order colours over a white page.
+    picture = load_rgb(tmp_path / "city-clusters.png")
+    assert ink(picture) > 0.05, "the cluster picture is nearly blank"
+    assert distinct_colours(picture) > 100, "the clusters are not drawn in their Morton-order colours"

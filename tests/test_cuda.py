@@ -12,6 +12,7 @@ import pytest
 
 from ploc.reference import Config
 from ploc.reference import build
+from ploc.reference.spec import steps
 from ploc.reference.spec.compare import compare_traces
 from tests.conftest import cached_build, require_execution, scene
 
@@ -111,3 +112,18 @@ def test_out_of_memory_is_a_memory_error(cuda, fraction):
     assert cuda.cuda_module().working_memory_bytes() == 0
     again = cuda.build_cuda(boxes, Config(leaves="adaptive"))
     assert again.bvh.digest() == cached_build("shared:teapot", "native", 14, "robust", "adaptive").digest
+
+
+@pytest.mark.gpu
+def test_sync_check_and_step_timers(cuda):
+    """The debug switch (a check and a wait after every launch, config.h) changes no bit, and the
+    CUDA timers are keyed by the step vocabulary, device events inside the loop included."""
+    boxes = scene("shared:bunny").boxes
+    expected = cached_build("shared:bunny", "native", 14, "robust", "adaptive", record=False).digest
+    for sync_check in (False, True):
+        output = cuda.build_cuda(boxes, Config(leaves="adaptive"), sync_check=sync_check)
+        assert output.bvh.digest() == expected
+        timings = output.extra["timings_ms"]
+        for key in timings:
+            steps.check_pass_name(key)
+        assert timings["nearest_neighbours"] > 0 and timings["mutual_merges+compaction"] > 0

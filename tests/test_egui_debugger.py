@@ -1,9 +1,9 @@
 """The egui debugger from the Python side: `ploc debug`, the Rust first divergence against
 reference/compare.py, the error paths, and the real window under Xvfb.
 
-`make test` builds viz/egui (viz/egui/build.mk) and runs its Rust tests before this suite, so the
-binary is there; these tests never start a cargo build of their own (a fake cargo checks the
-build-on-first-use logic instead).
+`make test` builds viz/egui (viz/egui/build.mk, in its light `egui-test` profile) and runs its Rust
+tests before this suite, and names that binary in $PLOC_DEBUGGER; these tests never start a cargo
+build of their own (a fake cargo checks the build-on-first-use logic instead).
 """
 
 from __future__ import annotations
@@ -34,10 +34,12 @@ FIXTURES = ROOT / "build" / "egui-fixtures"
 
 @pytest.fixture(scope="module")
 def binary() -> Path:
-    """The debugger `make test` built; a clear failure if it is not there."""
-    if not debug.BINARY.is_file():
-        pytest.fail(f"{debug.BINARY} is missing: `make test` builds it (viz/egui/build.mk: make egui)")
-    return debug.BINARY
+    """The debugger `make test` built ($PLOC_DEBUGGER), else the release build; a clear failure if
+    neither is there."""
+    path = Path(os.environ.get("PLOC_DEBUGGER") or debug.BINARY)
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: `make test` builds it (viz/egui/build.mk: make egui-all)")
+    return path
 
 
 @pytest.fixture(scope="module")
@@ -262,14 +264,47 @@ def test_the_window_steps_through_every_step_under_xvfb(binary, teaching, xvfb):
     assert report["frame_wall_ms"]["median"] > 0
 
 
-def test_ploc_debug_opens_the_window(binary, teaching, xvfb):
-    env = dict(os.environ, DISPLAY=xvfb, LIBGL_ALWAYS_SOFTWARE="1")
-    process = subprocess.Popen([str(ROOT / ".venv" / "bin" / "ploc"), "debug", str(teaching), "--no-build",
-                                "--step", "merge:1", "--select", "45"],
-                               env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        time.sleep(3)
-        assert process.poll() is None, f"the debugger exited: {process.communicate()}"
-    finally:
-        process.terminate()
-        process.communicate(timeout=10)
+def _read_ppm(path: Path) -> np.ndarray:
+    """A binary PPM (P6, 8 bits) as an (H, W, 3) uint8 array."""
+    data = path.read_bytes()
+    magic, width, height, depth = data.split(maxsplit=4)[:4]
+    assert magic == b"P6" and depth == b"255", data[:20]
+    w, h = int(width), int(height)
+    return np.frombuffer(data[-w * h * 3:], dtype=np.uint8).reshape(h, w, 3)
+
+
+def _near(image: np.ndarray, rgb, tolerance=12) -> int:
+    """How many pixels are within `tolerance` of the colour `rgb` in every channel."""
+    return int((np.abs(image.astype(np.int16) - np.array(rgb, dtype=np.int16)) <= tolerance).all(axis=2).sum())
+
+
+# The palette of viz/egui/src/views/colors.rs: what a frame of the mutual merges must show.
+SELECTED, NEW_NODE, MUTUAL, ACCENT = (220, 30, 120), (40, 160, 80), (235, 140, 20), (20, 80, 160)
+
+
+def test_ploc_debug_opens_the_window(binary, teaching, xvfb, tmp_path):
+    """`ploc debug` opens the real window (glow on Mesa's llvmpipe under Xvfb) at the mutual merges of
+    iteration 1 with node 45 selected; the frame it rendered, read back from the GPU
+    ($PLOC_DEBUGGER_SCREENSHOT), shows them: the step's name in the accent colour, the merges' new
+    nodes in green in the strip and the scene, the mutual pairs in orange, the selection in magenta,
+    on the light theme's background."""
+    shot = tmp_path / "window.ppm"
+    env = dict(os.environ, DISPLAY=xvfb, LIBGL_ALWAYS_SOFTWARE="1", PLOC_DEBUGGER=str(binary),
+               PLOC_DEBUGGER_SCREENSHOT=str(shot))
+    done = subprocess.run([str(ROOT / ".venv" / "bin" / "ploc"), "debug", str(teaching), "--no-build",
+                           "--step", "mutual_merges:1", "--select", "45"],
+                          env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    image = _read_ppm(shot)
+    h, w, _ = image.shape
+    assert w >= 800 and h >= 600, image.shape
+    light = int((image.min(axis=2) >= 235).sum())
+    assert light > 0.3 * w * h, f"only {light} of {w * h} pixels are background"
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200, "a frame of flat colour"
+    counts = {name: _near(image, rgb) for name, rgb in
+              (("selection", SELECTED), ("new nodes", NEW_NODE), ("mutual pairs", MUTUAL), ("step name", ACCENT))}
+    assert counts["new nodes"] > 500 and counts["mutual pairs"] > 50, counts
+    assert counts["selection"] > 100 and counts["step name"] > 30, counts
+    # The toolbar row with the step's name lies in the top tenth of the window.
+    top = image[: h // 10]
+    assert _near(top, ACCENT) > 30, "the step name is not in the toolbar"

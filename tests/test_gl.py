@@ -5,15 +5,13 @@ with the sequential reference on their scenes with 30-bit codes. Here: the full 
 rules x radii x leaf modes on small scenes against the sequential reference itself; 63-bit codes
 on every builtin scene and the teapot; the opt-in options (radius schedule, Morton codes without
 flat axes, extended Morton codes); sampled large meshes; the search-window variants; numerically
-hard input (subnormal frame coordinates, +-3e38, signed zeros); the fast mode; and Config fields
-GL does not know. Medium and large scenes are compared with the vectorized twin,
-which the shared tests hold bit-identical to the sequential reference, because the sequential
-loops would take minutes there.
+hard input (subnormal frame coordinates, +-3e38, signed zeros); the fast mode; and empty input
+(Config fields GL does not know: tests/test_gl_steps.py). Medium and large scenes are compared
+with the vectorized twin, which the shared tests hold bit-identical to the sequential
+reference, because the sequential loops would take minutes there.
 """
 
 from __future__ import annotations
-
-import dataclasses
 
 import numpy as np
 import pytest
@@ -21,8 +19,8 @@ import pytest
 from ploc.gpu.gl import iterations
 from ploc.reference import Config
 from ploc.reference import build
-from ploc.reference.spec import validate
-from ploc.reference.spec.errors import ConfigError, SceneError
+from ploc.reference.spec.validate import validate
+from ploc.reference.spec.errors import SceneError
 from tests.conftest import cached_build, scene
 from tests.helpers import assert_same_run, assert_valid
 
@@ -183,19 +181,6 @@ def test_growing_radius_schedule(schedule_radius, ties, leaves):
     config = Config(radius=schedule_radius, ties=ties, leaves=leaves, radius_schedule="grow")
     same_run(scene("builtin:room").primitives, config, against="vectorized", label=str(config))
     same_run(scene("builtin:teaching").primitives, config, label=str(config))
-
-
-def test_fields_added_to_config_later_are_refused_unless_default():
-    """A field GL does not know (a future Config) runs at its default and is refused otherwise."""
-    from ploc.gpu.gl.build import build_gl
-
-    later = dataclasses.make_dataclass("LaterConfig", [("future_knob", int, dataclasses.field(default=0)),
-                                                       ("other_knob", str, dataclasses.field(default="off"))],
-                                       bases=(Config,), frozen=True)
-    boxes = scene("builtin:teaching").boxes
-    assert build_gl(boxes, later()).bvh.digest() == build(boxes, Config(), impl="sequential").digest
-    with pytest.raises(ConfigError, match="future_knob, other_knob"):
-        build_gl(boxes, later(future_knob=1, other_knob="on"))
 
 
 def test_empty_input_is_refused():

@@ -92,7 +92,7 @@ def test_x11_backend_on_a_virtual_display():
         with os.fdopen(read) as f:
             display = f.readline().strip()
         assert display, "Xvfb did not report its display"
-        code = ("from reference import build, load_scene, Config; from ploc.gpu.gl.context import get_context, describe;"
+        code = ("from ploc.reference import build, load_scene, Config; from ploc.gpu.gl.context import get_context, describe;"
                 "r = build(load_scene('builtin:teaching'), Config(leaves='adaptive'), impl='gl');"
                 "print(r.digest, describe(get_context())['gl'])")
         out = child(code, PLOC_GL_BACKEND="x11", DISPLAY=f":{display}")
@@ -110,10 +110,10 @@ def test_x11_backend_on_a_virtual_display():
 def variants():
     """Every (shader, defines) the GL build compiles."""
     names = sorted(p.name for p in programs.SHADERS.glob("*.comp"))
-    with_variants = ("nearest_neighbour.comp", "radix_scatter.comp", "compaction.comp")
+    with_variants = ("nearest_neighbours.comp", "radix_scatter.comp", "compaction.comp")
     out = [(name, ()) for name in names if name not in with_variants]
-    out += [("nearest_neighbour.comp", (("WINDOW_CAPACITY", 256 + 2 * r),)) for r in SHARED_RADII]
-    out += [("nearest_neighbour.comp", (("WINDOW_IN_BUFFER", 1),)),
+    out += [("nearest_neighbours.comp", (("WINDOW_CAPACITY", 256 + 2 * r),)) for r in SHARED_RADII]
+    out += [("nearest_neighbours.comp", (("WINDOW_IN_BUFFER", 1),)),
             ("radix_scatter.comp", ()), ("radix_scatter.comp", (("HIGH_WORDS", 1),)),
             ("compaction.comp", ()), ("compaction.comp", (("RECORD", 1),))]
     return out

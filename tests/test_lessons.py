@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import json
 import re
+import time
 
 import numpy as np
 import pytest
 
+from ploc import lessons
 from ploc.lessons import ROOT as LESSONS_ROOT
 from ploc.lessons import LESSONS
 from ploc.lessons import pipeline
@@ -34,14 +36,24 @@ from ploc.reference.spec.trace import TraceRecorder
 EXERCISES = [x for x in LESSONS if x.exercise]
 WRONG = LESSONS_ROOT / "solutions" / "wrong"
 
-# What the checker must report first for each deliberately wrong solution: (case scene, text).
-FIRST_DIFFERENCE = {
-    2: ("builtin:teaching", "first differing cluster: iteration 0, step merge, cluster 3: new_node is 29 in the reference, -1 in yours"),
-    3: ("builtin:teaching", "first differing cluster: iteration 0, step search, cluster 21: nn is 24 in the reference, 22 in yours"),
-    4: ("builtin:teaching", "iteration 0, cluster 3: next_position sends slot 3 to position 3"),
-    5: ("builtin:city:n=6", "first differing node: step collapse, node 0: cost_interior is"),
-    6: ("builtin:teaching", "first differing cluster: iteration 0, step search, cluster 1: nn is 3 in the reference, 0 in yours"),
-    7: ("builtin:copies:n=33", "first differing cluster: iteration 0, step search, cluster 1: nn is 0 in the reference, 2 in yours"),
+# Every deliberately wrong solution, and what the checker must say about it first: the boundary
+# case that catches it (its rule) and the learner's value beside the reference's.
+WRONG_VARIANTS = {
+    "02_upper_slot_merges.py": ("n = 2: the one pair; only the lower slot creates the node", "reference: True", "yours:     False"),
+    "03_window_one_short.py": ("n = 2: the only other slot", "reference: (j = 1, d = 12.0 (bits 0x41400000))",
+                               "at line 14 (return best_j, best_key[0])"),
+    "04_forgets_new_node.py": ("n = 2: one pair", "next_clusters = [20]", "yours:     next_position = [0, -1], next_clusters = [100]"),
+    "05_other_evaluation_order.py": ("one float32 step below the leaf cost", "cost_interior = 3.999999761581421 (bits 0x407fffff)",
+                                     "cost_interior = 4.0 (bits 0x40800000)"),
+    "05_tie_collapses.py": ("an exact cost tie, adaptive", "collapsible = False", "collapsible = True"),
+    "06_tie_code_high.py": ("(1.0, 4294967295) < (1.0000001192092896, 0)", "first key < second key",
+                            "0xffffffff_3f800000 > 0x00000000_3f800001"),
+    "06_tie_code_overlaps_distance.py": ("(1.0, 4294967295) < (1.0000001192092896, 0)", "first key < second key",
+                       "0x1fc00000_ffffffff > 0x1fc00000_80000000"),
+    "07_parity_swapped.py": ("cluster 1 (odd, at the lower end", "candidates best first: 0, 2, 3, 4, 5",
+                             "keys: 0: (1, 1), 2: (1, 0)"),
+    "07_parity_too_narrow.py": ("cluster 2 (even", "candidates best first: 3, 1, 4, 0, 5, 6",
+                                      "candidates best first: 3, 1, 0, 4, 5, 6"),
 }
 
 
@@ -129,45 +141,156 @@ def test_pipeline_stops_a_step_that_would_loop_forever():
 # The checkers
 
 @pytest.mark.parametrize("lesson", EXERCISES, ids=lambda x: x.exercise.function)
-def test_checker_passes_the_worked_solution(lesson, capsys):
-    code = ploc(["lesson", "check", str(lesson.number), str(lesson.solution)])
-    out = capsys.readouterr().out
-    assert code == 0, out
-    assert out.count("ok  ") == len(CASES[lesson.exercise.step]) and "FAIL" not in out
-    assert "matches the reference on every case, bit for bit" in out
+def test_checker_passes_the_worked_solution(lesson):
+    result = check(lesson.number, lesson.solution, figure=False)
+    text = result.report()
+    assert result.matches, text
+    assert not result.boundary and "boundary cases (your function called directly): all agree" in text
+    assert text.count("\n  ok   ") == len(CASES[lesson.exercise.step]) + 1 and "FAIL" not in text
+    assert "matches the reference on every case, bit for bit" in text
+
+
+def test_the_cli_passes_a_worked_solution_in_a_child_process(capsys):
+    assert ploc(["lesson", "check", "7", str(lessons.get(7).solution)]) == 0
+    assert "matches the reference on every case, bit for bit" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("lesson", EXERCISES, ids=lambda x: x.exercise.function)
-def test_checker_rejects_the_template_helpfully(lesson, capsys):
-    code = ploc(["lesson", "check", str(lesson.number), str(lesson.template), "--json"])
-    report = json.loads(capsys.readouterr().out)
-    assert code == 1 and not report["matches"]
+def test_checker_rejects_the_template_helpfully(lesson):
+    report = check(lesson.number, lesson.template, figure=False).to_json()
+    assert not report["matches"]
     problem = report["problem"]
     assert f"{lesson.exercise.function}() in" in problem and "is not written yet" in problem, problem
     assert "NotImplementedError" in problem and f"ploc lesson check {lesson.number}" in problem, problem
 
 
-@pytest.mark.parametrize("lesson", EXERCISES, ids=lambda x: x.exercise.function)
-def test_checker_names_the_first_differing_cluster_of_a_wrong_solution(lesson, capsys):
-    (wrong,) = WRONG.glob(f"{lesson.number:02d}_*.py")
-    code = ploc(["lesson", "check", str(lesson.number), str(wrong)])
+def test_every_wrong_variant_is_listed_and_every_exercise_has_one():
+    files = {p.name for p in WRONG.glob("0*.py")}
+    assert files == set(WRONG_VARIANTS), files ^ set(WRONG_VARIANTS)
+    assert {int(name[:2]) for name in files} == {x.number for x in EXERCISES}
+
+
+@pytest.mark.parametrize("name", sorted(WRONG_VARIANTS))
+def test_checker_fails_each_wrong_variant_and_shows_both_values(name, tmp_path):
+    number = int(name[:2])
+    picture = tmp_path / "first.png"
+    result = check(number, WRONG / name, figure=picture)
+    text = result.report()
+    assert not result.matches and "FAIL" in text and "not yet" in text.splitlines()[-1], text
+    rule, reference, yours = WRONG_VARIANTS[name]
+    first = result.boundary[0]
+    assert rule in first.rule, f"{name}: the first boundary case should be {rule!r}:\n{text}"
+    shown = "\n".join(first.lines())
+    assert reference in shown and yours in shown, f"{name}:\n{text}"
+    assert f"picture of the first difference: {picture}" in text
+    from PIL import Image
+
+    with Image.open(picture) as im:
+        assert im.size[0] >= 600 and len(im.convert("RGB").getcolors(1 << 20) or ()) > 10
+
+
+def test_checker_names_the_first_differing_cluster_in_the_pipeline():
+    """The pipeline runs still name the first differing iteration, step and cluster (or node)."""
+    cases = {2: ("builtin:teaching", "first differing cluster: iteration 0, step merge, cluster 3: new_node is 29 "
+                                     "in the reference, -1 in yours"),
+             3: ("builtin:teaching", "first differing cluster: iteration 0, step search, cluster 21: nn is 24 in the "
+                                     "reference, 22 in yours"),
+             7: ("builtin:copies:n=33", "first differing cluster: iteration 0, step search, cluster 1: nn is 0 in the "
+                                        "reference, 2 in yours")}
+    for number, (scene, expected) in cases.items():
+        (wrong,) = [WRONG / n for n in WRONG_VARIANTS if n.startswith(f"{number:02d}_") and "too_narrow" not in n]
+        result = check(number, wrong, figure=False)
+        first = result.cases[0]
+        assert first.case.scene == scene and not first.matches and expected in first.summary, result.report()
+    result = check(4, WRONG / "04_forgets_new_node.py", figure=False)
+    assert "iteration 0, cluster 3: next_position sends slot 3 to position 3" in result.report()
+
+
+def test_a_pipeline_divergence_is_drawn_side_by_side(tmp_path):
+    """A step right on every boundary but wrong in a scene: the picture is the two runs, from ploc.viz."""
+    mine = tmp_path / "radius_plus_one.py"
+    mine.write_text("from ploc.reference.spec.sequential import distance, tie_key\n\n"
+                    "def nearest_neighbour(i, boxes, radius, ties):\n"
+                    "    if len(boxes) < 30:\n"
+                    "        radius = radius  # small arrays: right\n"
+                    "    else:\n"
+                    "        radius = radius + 1  # large ones: one slot too far\n"
+                    "    window = [j for j in range(max(0, i - radius), min(len(boxes), i + radius + 1)) if j != i]\n"
+                    "    j = min(window, key=lambda j: (distance(boxes[i], boxes[j]), tie_key(i, j, ties)))\n"
+                    "    return j, distance(boxes[i], boxes[j])\n")
+    result = check(3, mine, figure=tmp_path / "runs.png")
+    assert not result.boundary and not result.matches, result.report()
+    assert result.figure == str(tmp_path / "runs.png") and (tmp_path / "runs.png").stat().st_size > 10_000
+
+
+def test_an_infinite_loop_stops_with_a_clear_message(tmp_path):
+    mine = tmp_path / "loop.py"
+    mine.write_text("def merges_at(i, nn):\n    while True:\n        pass\n")
+    start = time.perf_counter()
+    result = check(2, mine, figure=False, seconds=0.2)
+    assert time.perf_counter() - start < 20
+    text = result.report()
+    assert not result.matches
+    assert "raised TimeLimit: merges_at()(0, [1, 0]) did not return within 0.2 s: an infinite loop" in text, text
+
+
+def test_a_loop_that_catches_exception_still_stops(tmp_path):
+    mine = tmp_path / "stubborn.py"
+    mine.write_text("def tie_key(i, j, ties):\n    while True:\n        try:\n            pass\n"
+                    "        except Exception:\n            pass\n")
+    result = check(7, mine, figure=False, seconds=0.1)
+    assert not result.matches and "did not return within 0.1 s" in result.report()
+
+
+def test_system_exit_never_passes(tmp_path, capsys):
+    at_import = tmp_path / "exits.py"
+    at_import.write_text("import sys\nsys.exit(0)\n")
+    in_call = tmp_path / "exits_in_call.py"
+    in_call.write_text("def merges_at(i, nn):\n    raise SystemExit(0)\n")
+    hard = tmp_path / "hard_exit.py"
+    hard.write_text("import os\n\ndef merges_at(i, nn):\n    os._exit(0)\n")
+    result = check(2, at_import, figure=False)
+    assert not result.matches and "could not be imported: LearnerExit" in result.problem
+    result = check(2, in_call, figure=False)
+    assert not result.matches and "raised SystemExit(0)" in result.report()
+    for path in (at_import, in_call, hard):
+        assert ploc(["lesson", "check", "2", str(path)]) == 1, path
     out = capsys.readouterr().out
-    assert code == 1, out
-    scene, expected = FIRST_DIFFERENCE[lesson.number]
-    assert CASES[lesson.exercise.step][0].scene == scene
-    first_case = re.split(r"\n  (?:ok  |FAIL) ", out.split("\n  ", 1)[1])[0]
-    assert first_case.startswith(f"FAIL {scene} "), f"the first case, on {scene}, should fail:\n{out}"
-    assert expected in first_case, f"expected {expected!r} in the first case:\n{first_case}"
-    assert "not yet" in out.splitlines()[-1]
+    assert "ended the process (os._exit? a crash?); that never counts as a pass" in out
 
 
-def test_checker_shows_the_learners_line_when_it_raises(tmp_path, capsys):
+def test_the_reference_itself_imported_is_not_an_answer(tmp_path):
+    mine = tmp_path / "borrowed.py"
+    mine.write_text("from ploc.reference.spec.sequential import tie_key\n")
+    result = check(7, mine, figure=False)
+    assert not result.matches and "is not written there" in result.problem and "sequential" in result.problem
+
+
+def test_save_trace_writes_runs_that_view_compare_and_debug_open(tmp_path, capsys):
+    from ploc.reference import Trace
+
+    out = tmp_path / "mine.trace"
+    assert ploc(["lesson", "check", "3", str(WRONG / "03_window_one_short.py"), "--save-trace", str(out),
+                 "--figure", str(tmp_path / "f.png")]) == 1
+    text = capsys.readouterr().out
+    reference = tmp_path / "mine.reference.trace"
+    assert f"ploc compare {reference} {out}" in text and f"ploc view {out}" in text and f"ploc debug {reference} {out}" in text
+    mine, ref = Trace.load(out), Trace.load(reference)
+    assert mine.meta["execution"].startswith("lesson 3") and mine.meta["primitives"] == ref.meta["primitives"]
+    assert ploc(["view", str(out), "--step", "search:0", "--cluster", "21", "--save", str(tmp_path / "v.png")]) == 0
+    assert (tmp_path / "v.png").stat().st_size > 10_000
+    assert ploc(["compare", str(reference), str(out)]) == 1
+    assert "step search, cluster 21" in capsys.readouterr().out
+    assert ploc(["lesson", "check", "3", str(lessons.get(3).solution), "--save-trace", str(out)]) == 0
+    assert ploc(["compare", str(reference), str(out)]) == 0
+
+
+def test_checker_shows_the_learners_line_when_it_raises(tmp_path):
     mine = tmp_path / "ties.py"
     mine.write_text("def tie_key(i, j, ties):\n    return (abs(j - i), undefined_name)\n")
-    assert ploc(["lesson", "check", "7", str(mine)]) == 1
-    out = capsys.readouterr().out
-    assert "your function raised NameError: name 'undefined_name' is not defined at line 2" in out
-    assert "stopped in iteration 0" in out
+    text = check(7, mine, figure=False).report()
+    assert "raised NameError: name 'undefined_name' is not defined at line 2" in text
+    assert "stopped in iteration 0" in text
 
 
 def test_checker_reports_files_it_cannot_use(tmp_path, capsys):
@@ -192,7 +315,7 @@ def test_checker_catches_a_float64_cost_with_a_hint(tmp_path):
                     "    leaf = float(c_i) * float(area) * float(n)\n"
                     "    inner = float(c_t) * float(area) + float(cl) + float(cr)\n"
                     "    return leaf, inner, (n <= max_leaf) if max_leaf is not None else leaf < inner\n")
-    result = check(5, mine)
+    result = check(5, mine, figure=False)
     assert not result.matches
     text = result.report()
     assert "first differing node" in text and "agree to about 7 digits but not bit for bit" in text

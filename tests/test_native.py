@@ -9,7 +9,11 @@ specification by tests/test_equivalence.py (and much faster on the larger scenes
 
 from __future__ import annotations
 
+import dataclasses
+import os
+import shutil
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +21,8 @@ import pytest
 from ploc.reference import Config
 from ploc.reference import build
 from ploc.reference.spec.compare import compare_traces
+from ploc.reference.spec import config as spec_config
+from ploc.reference.spec import steps
 from ploc.reference.spec.errors import ConfigError, SceneError
 from ploc.reference.tools.scenes import check_primitives
 from ploc.reference.spec.trace import TraceRecorder
@@ -68,11 +74,16 @@ def test_large_scene_same_run(native, spec, leaves):
     assert output.iterations == expected.iterations
 
 
+def cxx(native, **fields):
+    """The C++ Config of Config(**fields), for calls straight into the module."""
+    return native.cxx_config(native.native_module(), Config(**fields))
+
+
 def test_fast_mode_records_nothing(native):
     boxes = scene("builtin:room").boxes
     module = native.native_module()
-    fast = module.build(boxes, 14, "robust", 0, 30, 3.0, 2.0)
-    debug = module.build(boxes, 14, "robust", 0, 30, 3.0, 2.0, record=True)
+    fast = module.build(boxes, cxx(native, leaves="adaptive"))
+    debug = module.build(boxes, cxx(native, leaves="adaptive"), record=True)
     assert "trace" not in fast and "trace" in debug
     assert np.array_equal(fast["prims"], debug["prims"]) and np.array_equal(fast["lo"], debug["lo"])
 
@@ -143,9 +154,11 @@ def test_cxx_checks_its_own_input(native):
     boxes = np.array(scene("builtin:room").boxes)
     boxes[7, 1, 0] = np.nan
     with pytest.raises(ValueError, match="primitive 7, hi, x is nan"):
-        native.native_module().build(boxes, 14, "robust", 1, 30, 3.0, 2.0)
+        native.native_module().build(boxes, cxx(native))
+    config = cxx(native)
+    config.radius = 0
     with pytest.raises(ValueError, match="radius must be an integer >= 1"):
-        native.native_module().build(np.array(scene("builtin:room").boxes), 0, "robust", 1, 30, 3.0, 2.0)
+        native.native_module().build(np.array(scene("builtin:room").boxes), config)
 
 
 def test_negative_zero_is_canonical(native):
@@ -217,10 +230,12 @@ def test_morton_options_on_scenes(native, options, spec, ties, leaves):
 def test_cxx_checks_morton_options(native):
     """The C++ Config rejects what the reference's rejects, on its own."""
     module, boxes = native.native_module(), np.array(scene("builtin:room").boxes)
+    config = cxx(native, morton_extended=True)
+    config.morton_axes = "nonflat"
     with pytest.raises(ValueError, match="does not combine with morton_extended"):
-        module.build(boxes, 14, "robust", 1, 30, 3.0, 2.0, morton_extended=True, morton_axes="nonflat")
-    with pytest.raises(ValueError, match="morton_axes must be one of all, nonflat"):
-        module.build(boxes, 14, "robust", 1, 30, 3.0, 2.0, morton_axes="some")
+        module.build(boxes, config)
+    with pytest.raises(ValueError, match="morton_axes must be one of all, nonflat, got 'some'"):
+        config.morton_axes = "some"
 
 
 @pytest.mark.parametrize("spec,ties,leaves", [("builtin:city", "robust", "adaptive"), ("shared:teapot", "paper", "1"),
@@ -259,3 +274,139 @@ def test_cxx_example_program(native, tmp_path):
         expected = cached_build("builtin:room", "vectorized", radius, ties, leaves).bvh
         assert report["nodes"] == str(expected.node_count)
         assert report["fnv1a"] == fnv1a(expected), f"r={radius} leaves={leaves} ties={ties}"
+
+
+def test_cxx_example_refuses_too_many_primitives(native):
+    """The primitive-count guard is the real limit (2^30 - 1: node ids are int32, box rows are
+    indexed in 64 bits) and refuses before reading a box: the example hands it one box of storage
+    for 2^30 and 2^31 primitives, and a crash or an acceptance fails here."""
+    assert native.native_module().MAX_PRIMITIVES == 2**30 - 1
+    run = subprocess.run([str(native.MODULE_DIR / "ploc_example"), "--limits"], capture_output=True, text=True,
+                         timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert f"{2**30} refused: too many primitives: {2**30} > {2**30 - 1}" in run.stdout
+    assert "0 refused: no primitives" in run.stdout
+
+
+def test_cxx_example_digests_mode(native, tmp_path):
+    """--digests (the device check's smoke run) prints the same tree as the single-build mode."""
+    path = tmp_path / "room.npy"
+    np.save(path, scene("builtin:room").primitives)
+    program = str(native.MODULE_DIR / "ploc_example")
+    run = subprocess.run([program, "--digests", "--radii=1,8", str(path)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.split("\n")[:-1]
+    assert [line.split()[:4] for line in lines] == [["room", r, t, leaves] for r in ("1", "8")
+                                                   for t in ("robust", "paper") for leaves in ("1", "adaptive")]
+    expected = cached_build("builtin:room", "vectorized", 8, "paper", "adaptive").bvh
+    assert lines[-1].split()[4:] == [str(expected.node_count), fnv1a(expected)]
+
+
+def test_config_is_one_schema(native):
+    """ploc::Config has exactly the dataclass's fields, spelled as Python spells them, and every
+    value converts both ways; the warm-up of "grow" is Python's GROW_WARMUP."""
+    module = native.native_module()
+    names = [f.name for f in dataclasses.fields(Config)]
+    assert list(module.Config.FIELDS) == names
+    assert module.GROW_WARMUP == spec_config.GROW_WARMUP
+    for config in (Config(), Config(radius=3, ties="paper", leaves="adaptive", morton_bits=63, c_t=1.5, c_i=0.25,
+                                    radius_schedule="grow", morton_extended=True),
+                   Config(leaves="7", morton_axes="nonflat")):
+        converted = native.cxx_config(module, config)
+        assert {name: getattr(converted, name) for name in names} == config.to_json()
+    for field, values in (("ties", spec_config.TIE_RULES), ("radius_schedule", spec_config.RADIUS_SCHEDULES),
+                          ("morton_axes", spec_config.MORTON_AXES)):
+        for value in values:
+            converted = module.Config()
+            setattr(converted, field, value)
+            assert getattr(converted, field) == value
+        with pytest.raises(ValueError, match=f"{field} must be one of {', '.join(values)}, got 'other'"):
+            setattr(module.Config(), field, "other")
+    with pytest.raises(ValueError, match="leaves must be 1, 'adaptive' or a maximum leaf size >= 1"):
+        module.Config().leaves = "0"
+
+
+def test_config_field_missing_in_cxx_fails_by_name(native):
+    """A field added to the Python Config alone stops every native build, naming the field."""
+    extended = dataclasses.make_dataclass("Extended", [("new_option", int, 0)], bases=(Config,), frozen=True)
+    with pytest.raises(TypeError, match=r"only in Python: \['new_option'\], only in C\+\+: \[\]"):
+        native.cxx_config(native.native_module(), extended())
+
+
+def test_timers_are_keyed_by_the_step_vocabulary(native):
+    """Per-step times come keyed by ploc.reference.spec.steps: each step of the C++ pipeline, the
+    fused merge pass as "mutual_merges+compaction", and no key folding three steps."""
+    for leaves in ("1", "adaptive"):
+        timings = native.build_native(scene("shared:teapot").boxes, Config(leaves=leaves)).extra["timings_ms"]
+        for key in timings:
+            steps.check_pass_name(key)
+        assert list(timings) == ["boxes", "morton_codes", "sort", "nearest_neighbours",
+                                 steps.fused("mutual_merges", "compaction"), "collapse", steps.TOTAL]
+        assert timings["nearest_neighbours"] > 0 and timings["mutual_merges+compaction"] > 0
+        assert (timings["collapse"] > 0) == (leaves != "1")
+        assert sum(v for k, v in timings.items() if k != steps.TOTAL) <= timings[steps.TOTAL]
+
+
+def test_sync_check_switch(native, monkeypatch):
+    """The debug switch (Policy::sync_check, or PLOC_CUDA_SYNC_CHECK=1) changes no bit; a value
+    other than 0 or 1 is refused, so a typo cannot silently build without the checks."""
+    boxes, expected = scene("builtin:city").boxes, cached_build("builtin:city", "vectorized", 14, "robust", "1").digest
+    assert native.build_native(boxes, Config(), sync_check=True).bvh.digest() == expected
+    monkeypatch.setenv("PLOC_CUDA_SYNC_CHECK", "1")
+    assert native.build_native(boxes, Config()).bvh.digest() == expected
+    monkeypatch.setenv("PLOC_CUDA_SYNC_CHECK", "yes")
+    with pytest.raises(ValueError, match="PLOC_CUDA_SYNC_CHECK must be 0 or 1, got 'yes'"):
+        native.build_native(boxes, Config())
+
+
+def exported_symbols(path: Path) -> set[str]:
+    run = subprocess.run(["nm", "-D", "--defined-only", "-C", str(path)], capture_output=True, text=True, check=True)
+    return {line.split(" ", 2)[2] for line in run.stdout.splitlines() if line.count(" ") >= 2}
+
+
+def test_backends_export_no_cxx_symbol_of_their_own(native):
+    """_ploc_native and _ploc_cuda export PyInit_ and none of ploc's symbols (whose layouts differ
+    between the backends), and each backend's code lives in its own inline namespace, so even a
+    program linking both static libraries has no symbol twice."""
+    assert shutil.which("nm"), "binutils' nm is needed to read the modules' symbol tables"
+    modules = {name: next(native.MODULE_DIR.glob(f"{name}.*.so"), None) for name in ("_ploc_native", "_ploc_cuda")}
+    assert all(modules.values()), f"modules missing in {native.MODULE_DIR}: {modules}"
+    exported = {name: exported_symbols(path) for name, path in modules.items()}
+    for name, symbols in exported.items():
+        assert f"PyInit_{name}" in symbols
+        assert not [s for s in symbols if "ploc::" in s], f"{name} exports ploc symbols"
+    common = exported["_ploc_native"] & exported["_ploc_cuda"]
+    assert not [s for s in common if "ploc" in s or "thrust" in s or "cub::" in s], common
+    for library, namespace in (("libploc_native.a", "ploc::native::"), ("libploc_cuda.a", "ploc::cuda::")):
+        run = subprocess.run(["nm", "-C", "--defined-only", str(native.MODULE_DIR.parent / library)],
+                             capture_output=True, text=True, check=True)
+        assert f"{namespace}build_full(" in run.stdout, f"{library}: build_full is not in {namespace}"
+
+
+def test_cmake_builds_the_cxx_library_without_python(native, tmp_path):
+    """No Python headers and no nanobind: CMake still configures the libraries and the examples
+    (and says so), only the modules are left out; the CUDA architectures come from PLOC_CUDA_ARCHS
+    (90: sm_90 machine code alone). Configure only: the compile is `make test`'s."""
+    cache = native.MODULE_DIR.parent / "CMakeCache.txt"
+    values = dict(line.split("=", 1) for line in cache.read_text().splitlines()
+                  if "=" in line and not line.startswith(("#", "//")))
+    value = {key.split(":")[0]: v for key, v in values.items()}
+    args = ["cmake", "-S", str(Path(native.__file__).parent), "-B", str(tmp_path), "-G", "Ninja",
+            "-DCMAKE_DISABLE_FIND_PACKAGE_Python=ON", f"-DPLOC_CCCL_INCLUDE={value['PLOC_CCCL_INCLUDE']}"]
+    if value.get("PLOC_CUDA") == "ON":
+        args += ["-DPLOC_CUDA=ON", f"-DCMAKE_CUDA_COMPILER={value['CMAKE_CUDA_COMPILER']}",
+                 f"-DCMAKE_CUDA_FLAGS={value['CMAKE_CUDA_FLAGS']}", "-DPLOC_CUDA_ARCHS=90"]
+    run = subprocess.run(args, capture_output=True, text=True, timeout=240)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "no Python headers or no nanobind: building the C++ libraries and examples only" in run.stdout
+    targets = subprocess.run(["ninja", "-C", str(tmp_path), "-t", "targets", "all"], capture_output=True, text=True,
+                             check=True).stdout
+    assert "modules/ploc_example:" in targets and "modules/_ploc_" not in targets
+    if value.get("PLOC_CUDA") == "ON":
+        assert "ploc: CUDA architectures 90-real" in run.stdout
+        assert "modules/ploc_example_cuda:" in targets
+        flags = (tmp_path / "build.ninja").read_text()
+        assert "code=[sm_90]" in flags and "code=[compute_90]" not in flags and "sm_80" not in flags
+        default = (native.MODULE_DIR.parent / "build.ninja").read_text()
+        assert all(f"code=[{code}]" in default for code in ("sm_80", "sm_90", "compute_90")), \
+            "the default keeps sm_80, sm_90 and compute_90 PTX"

@@ -1,8 +1,11 @@
-"""Against an oracle, never against ourselves.
+"""Against an oracle, never against ourselves: brute-force nearest neighbours.
 
-With r >= n - 1 the window holds every cluster, so each execution's chosen nearest neighbours must
-equal a brute-force search over all pairs under the same tie rule. The oracle here is written
-independently of the executions: a full distance matrix and an explicit sort by the rule's keys.
+For every iteration of every execution's trace, each cluster's nearest neighbour must equal a
+brute-force search: a full matrix of union surface areas, then for each cluster an explicit
+minimum over the candidates of its window by the rule's keys. The oracle's surface area is the
+tests' own (tests/oracles/trace_checker.py writes the float32 evaluation order out), not the
+specification's, so a wrong formula cannot hide in both. Radii below N - 1 make the window's
+bounds matter; r >= N - 1 (the whole array, exact agglomerative clustering) is checked too.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ import pytest
 from ploc.reference import Config
 from ploc.reference import build
 from tests.conftest import execution_params, require_execution
-from ploc.reference.spec.geometry import frame_scale, surface_area
+from tests.oracles.trace_checker import surface_area
 
 
 def random_boxes(rng, n, grid=False):
@@ -26,12 +29,12 @@ def random_boxes(rng, n, grid=False):
     return np.stack([c - e, c + e], axis=1)
 
 
-def brute_force_nn(lo, hi, ties):
+def brute_force_nn(lo, hi, ties, radius):
     c = len(lo)
     d = surface_area(np.minimum(lo[:, None], lo[None]), np.maximum(hi[:, None], hi[None]))
     nn = np.empty(c, np.int64)
     for i in range(c):
-        candidates = [j for j in range(c) if j != i]
+        candidates = [j for j in range(c) if j != i and abs(j - i) <= radius]
         if ties == "paper":
             key = lambda j: (d[i, j], j)
         else:
@@ -42,19 +45,21 @@ def brute_force_nn(lo, hi, ties):
 
 @pytest.mark.parametrize("impl", execution_params())
 @pytest.mark.parametrize("ties", ["robust", "paper"])
-@pytest.mark.parametrize("case", range(6))
-def test_full_window_equals_brute_force(impl, ties, case):
+@pytest.mark.parametrize("case", range(8))
+def test_nearest_neighbours_equal_brute_force(impl, ties, case):
     require_execution(impl)
     rng = np.random.default_rng(case)
-    n = int(rng.integers(2, 40))
+    n = int(rng.integers(8, 40))
     boxes = random_boxes(rng, n, grid=case % 2 == 1)
-    result = build(boxes, Config(radius=n - 1 + case, ties=ties), impl=impl, record=True)
+    # Cases 0-5 search a window narrower than the array (radius 1 .. 3); 6 and 7 the whole array.
+    radius = 1 + case % 3 if case < 6 else n - 1 + case
+    result = build(boxes, Config(radius=radius, ties=ties), impl=impl, record=True)
     trace = result.trace
-    s = frame_scale(int(trace.arrays["frame/exponent"][0]))
+    s = np.float32(2.0 ** -int(trace.arrays["frame/exponent"][0]))
     for k in range(trace.iterations):
         it = trace.iteration(k)
         lo = trace.arrays["nodes/lo"][it["clusters"]] * s
         hi = trace.arrays["nodes/hi"][it["clusters"]] * s
-        expected = brute_force_nn(lo, hi, ties)
+        expected = brute_force_nn(lo, hi, ties, radius)
         mismatch = np.flatnonzero(expected != it["nn"])
         assert mismatch.size == 0, f"iteration {k}, cluster {mismatch[:1]}: nn {it['nn'][mismatch[:1]]}, brute force {expected[mismatch[:1]]}"

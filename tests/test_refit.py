@@ -11,7 +11,7 @@ import pytest
 
 from ploc.reference import Config
 from ploc.reference import build
-from ploc.reference.spec import validate
+from ploc.reference.spec.validate import validate
 from ploc.reference.tools.build import primitive_boxes
 from ploc.reference.cli.main import main
 from ploc.reference.spec.errors import SceneError

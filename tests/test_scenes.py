@@ -444,8 +444,12 @@ def test_scene_validates_and_is_read_only():
 finite_float32 = st.floats(width=32, allow_nan=False, allow_infinity=False)
 
 
+# Whole triangles drawn directly (1 .. 10 of them, 9 values each): no draw is thrown away.
+triangle_values = st.integers(1, 10).flatmap(lambda n: st.lists(finite_float32, min_size=9 * n, max_size=9 * n))
+
+
 @settings(max_examples=60, deadline=None)
-@given(values=st.lists(finite_float32, min_size=9, max_size=90).filter(lambda v: len(v) % 9 == 0),
+@given(values=triangle_values,
        poison=st.sampled_from([np.nan, np.inf, -np.inf]), position=st.integers(0, 10**6))
 def test_check_primitives_agrees_with_a_brute_force_oracle(values, poison, position):
     array = np.array(values, dtype=np.float32).reshape(-1, 3, 3)

@@ -9,8 +9,12 @@ import pytest
 
 from ploc.reference import Config, load_scene
 from ploc.reference import build
-from ploc.reference.spec import validate
+from ploc.reference.spec.trace import TraceRecorder
+from ploc.reference.spec.validate import validate
+from ploc.reference.tools import executions
+from ploc.reference.tools.plan import make_plan
 from tests.conftest import execution_params, require_execution
+from tests.oracles.whole_trace import first_divergence
 
 
 
@@ -21,8 +25,13 @@ def test_copies_of_one_triangle(impl, n):
     scene = load_scene(f"builtin:copies:n={n}")
     robust = build(scene, Config(ties="robust"), impl=impl)
     paper = build(scene, Config(ties="paper", radius=2), impl=impl)
-    bound = math.ceil(math.log2(n)) + 2 if n > 1 else 0
-    assert robust.iterations <= bound, f"robust: {robust.iterations} iterations for {n} copies (bound {bound})"
+    # Derived: every union of copies is the same box, so every distance is equal in every iteration.
+    # Robust: at equal offset even i takes i+1 and odd i takes i-1, so slots (0,1), (2,3), ... are
+    # all mutual and c clusters become ceil(c / 2): exactly ceil(log2 n) iterations.
+    # Paper: the lowest index wins, so slot 0 takes 1, slot 1 takes 0, and every slot i >= 2
+    # takes i - r (or 0): only (0, 1) is mutual, one merge per iteration, n - 1 iterations.
+    expected_robust = math.ceil(math.log2(n)) if n > 1 else 0
+    assert robust.iterations == expected_robust, f"robust: {robust.iterations} iterations for {n} copies"
     assert paper.iterations == n - 1, "paper rule: one merge per iteration when every distance is equal"
     for result in (robust, paper):
         assert validate(result.bvh, scene.boxes).valid
@@ -64,9 +73,17 @@ def test_tiny_scenes(impl, n):
 
 @pytest.mark.parametrize("impl", execution_params())
 def test_radius_larger_than_cluster_count(impl):
+    """The execution itself, called without the plan (which would clamp both radii to N - 1 before
+    either ran), must treat a window wider than the array as the whole array: the same trace as
+    radius N - 1, array for array. The plan's clamp is checked apart."""
     require_execution(impl)
     scene = load_scene("builtin:teaching")
-    wide = build(scene, Config(radius=10_000), impl=impl)
-    clamped = build(scene, Config(radius=len(scene) - 1), impl=impl)
-    assert wide.digest == clamped.digest
-    assert validate(wide.bvh, scene.boxes).valid
+    run = executions.get(impl).load()
+    traces = []
+    for radius in (10_000, len(scene) - 1):
+        recorder = TraceRecorder()
+        output = run(scene.boxes, Config(radius=radius, leaves="adaptive"), recorder, None)
+        traces.append(recorder.finish(impl, Config(leaves="adaptive"), output.bvh))
+        assert validate(output.bvh, scene.boxes).valid
+    assert first_divergence(*traces) is None, first_divergence(*traces)
+    assert make_plan(scene.boxes, Config(radius=10_000), impl=impl).radius == len(scene) - 1

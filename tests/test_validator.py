@@ -7,7 +7,7 @@ import pytest
 
 from ploc.reference import Config, load_scene
 from ploc.reference import build
-from ploc.reference.spec import validate
+from ploc.reference.spec.validate import validate
 from ploc.reference.spec.bvh import Bvh
 
 

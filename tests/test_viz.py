@@ -20,6 +20,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from conftest import cached_build  # noqa: E402
 from ploc.reference.spec.errors import TraceError  # noqa: E402
 from ploc.viz import views as viewlib
+from ploc.reference.spec.steps import TRACE_STEPS  # noqa: E402
 from ploc.viz.steps import Step, describe, parse, steps  # noqa: E402
 from ploc.viz.tracedata import data  # noqa: E402
 
@@ -32,13 +33,13 @@ def trace_of(spec: str, leaves: str = "adaptive"):
 
 def some_steps(trace) -> list[Step]:
     k = trace.iterations
-    return [Step("morton", None), Step("sort", None), Step("search", 0), Step("merge", k // 2),
+    return [Step("morton_codes", None), Step("sort", None), Step("nearest_neighbours", 0), Step("mutual_merges", k // 2),
             Step("compaction", k // 3), Step("compaction", k - 1), Step("collapse", None)]
 
 
 def clusters_at(trace, step: Step) -> int:
     counts = trace.cluster_counts()
-    if step.name in ("morton", "sort"):
+    if step.name in ("morton_codes", "sort"):
         return trace.primitives
     if step.name == "collapse":
         return int((trace.arrays["bvh/left"] < 0).sum())
@@ -72,14 +73,17 @@ def test_steps_follow_the_trace(leaves):
     all_steps = steps(trace)
     k = trace.iterations
     assert len(all_steps) == 2 + 3 * k + (leaves != "1")
-    assert all_steps[:5] == [("morton", None), ("sort", None), ("search", 0), ("merge", 0), ("compaction", 0)]
+    assert all_steps[:5] == [("morton_codes", None), ("sort", None), ("nearest_neighbours", 0), ("mutual_merges", 0), ("compaction", 0)]
     assert all_steps[-1] == (("collapse", None) if leaves != "1" else ("compaction", k - 1))
-    assert parse("merge:3") == Step("merge", 3) and parse("7") == Step("search", 7)
+    assert parse("merge:3") == Step("mutual_merges", 3) and parse("7") == Step("nearest_neighbours", 7)
     assert parse("collapse") == Step("collapse", None)
-    for bad in ("merge", "sort:2", "bogus:1"):
+    assert parse("nearest_neighbours:3") == Step("nearest_neighbours", 3) == parse("search:3")
+    assert parse("morton") == parse("morton_codes") == Step("morton_codes", None)
+    assert [s.name for s in all_steps[:5]] == list(TRACE_STEPS[:5]), "the vocabulary's names, not respelled"
+    for bad in ("merge", "mutual_merges", "sort:2", "bogus:1"):
         with pytest.raises(TraceError):
             parse(bad)
-    merge = describe(trace, Step("merge", 0))
+    merge = describe(trace, Step("mutual_merges", 0))
     assert f"{len(mutual_lower_slots(trace, 0))} mutual pairs" in merge
 
 
@@ -112,21 +116,21 @@ def test_every_view_renders_and_holds_what_it_should(spec):
         assert scene["boxes"] == clusters_at(trace, step), step
         assert scene["boxes"] in polys(ax), "one polygon per cluster box"
 
-        ax, curve = draw("morton", trace, step)
+        ax, curve = draw("curve", trace, step)
         if step.name == "sort":
             assert np.array_equal(curve["order"], trace.arrays["sort/order"])
-        if step.name != "morton" and curve["points"] > 1:
+        if curve["points"] > 1:
             segments = [len(c.get_segments()) for c in ax.collections if isinstance(c, LineCollection)]
             assert curve["points"] - 1 in segments
 
-        k = {"morton": 0, "sort": 0, "collapse": trace.iterations - 1}.get(step.name, step.iteration)
+        k = {"morton_codes": 0, "sort": 0, "collapse": trace.iterations - 1}.get(step.name, step.iteration)
         it = trace.iteration(k)
-        _, near = draw("neighbours", trace, step)
+        _, near = draw("arrows", trace, step)
         expected = {(int(i), int(it["nn"][i])) for i in mutual_lower_slots(trace, k)}
         assert near["mutual_total"] == len(expected)
         assert {tuple(p) for p in near["pairs"].tolist()} == expected, "red pairs = the trace's mutual pairs"
 
-        _, search = draw("search", trace, step)
+        _, search = draw("candidates", trace, step)
         i = search["cluster"]
         assert search["nn"] == it["nn"][i] and search["distance"] == it["distance"][i]
         at_nn = search["distances"][search["slots"] == search["nn"]]
@@ -149,15 +153,17 @@ def test_every_view_renders_and_holds_what_it_should(spec):
             assert np.array_equal(trace.iteration(k + 1)["clusters"][comp["next_positions"]], comp["next_ids"])
         assert comp["arrows"] == comp["keep"].sum()
 
-        _, collapse = draw("collapse", trace, step)
         bvh = trace.bvh()
-        assert collapse["leaves"] == bvh.leaf_count and collapse["leaves"] + collapse["interior"] == bvh.node_count
+        for view in ("collapse", "costs"):
+            _, collapse = draw(view, trace, step)
+            assert collapse["leaves"] == bvh.leaf_count and collapse["leaves"] + collapse["interior"] == bvh.node_count
 
 
 def test_a_trace_without_collapse_says_so():
     trace = trace_of("builtin:teaching", "1")
-    ax, drawn = draw("collapse", trace, Step("compaction", 0))
-    assert drawn["nodes"] == 0 and any("no collapse" in t.get_text() for t in ax.texts)
+    for view in ("collapse", "costs"):
+        ax, drawn = draw(view, trace, Step("compaction", 0))
+        assert drawn["leaves"] == 0 and any("no collapse" in t.get_text() for t in ax.texts)
 
 
 def test_a_single_primitive_draws_messages_not_errors():
@@ -170,23 +176,25 @@ def test_a_single_primitive_draws_messages_not_errors():
 
 def test_large_traces_are_thinned():
     trace = trace_of("shared:teapot")
-    _, near = draw("neighbours", trace, Step("search", 0), max_arrows=500)
+    _, near = draw("arrows", trace, Step("nearest_neighbours", 0), max_arrows=500)
     assert near["subsampled"] and near["arrows"] <= 500 and near["mutual_pairs"] <= 500
     assert near["mutual_total"] == len(mutual_lower_slots(trace, 0))
 
 
 def test_search_around_a_chosen_cluster_and_bad_slot():
     trace = trace_of("builtin:teaching")
-    _, drawn = draw("search", trace, Step("search", 0), cluster=0)
+    _, drawn = draw("candidates", trace, Step("nearest_neighbours", 0), cluster=0)
     assert drawn["cluster"] == 0 and list(drawn["slots"]) == list(range(1, 15))
     with pytest.raises(TraceError, match="out of range"):
-        draw("search", trace, Step("search", 0), cluster=999)
+        draw("window", trace, Step("nearest_neighbours", 0), cluster=999)
     with pytest.raises(TraceError, match="unknown view"):
         viewlib.parse_views("scene,nope")
 
 
 def test_save_step_writes_a_png(tmp_path):
     trace = trace_of("builtin:city")
-    drawn = viewlib.save_step(trace, Step("merge", 1), tmp_path / "m.png", ("scene", "step"), dpi=40)
+    drawn = viewlib.save_step(trace, Step("mutual_merges", 1), tmp_path / "m.png", ("scene", "step"), dpi=40)
     assert (tmp_path / "m.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [d["view"] for d in drawn] == ["scene", "merges"]
+    assert viewlib.parse_views("scene,search,neighbours,morton") == ("scene", "candidates", "arrows", "codes"), \
+        "the old view names still work"

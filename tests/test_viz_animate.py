@@ -35,17 +35,17 @@ def test_gif_has_a_frame_per_step(trace_file, tmp_path, capsys):
     assert report["frames"] == len(steps(trace)) == count_frames(tmp_path / "a.gif")
     with Image.open(tmp_path / "a.gif") as im:
         assert im.format == "GIF" and im.info["duration"] == 250 and im.size == tuple(report["size"])
-    assert report["steps"][0] == "morton" and report["steps"][-1] == "collapse"
+    assert report["steps"][0] == "morton_codes" and report["steps"][-1] == "collapse"
 
 
 def test_mp4_with_chosen_views_and_a_frame_limit(trace_file, tmp_path, capsys):
     trace, path = trace_file
-    code, report = animate(capsys, str(path), "-o", str(tmp_path / "a.mp4"), "--views", "neighbours,compaction",
+    code, report = animate(capsys, str(path), "-o", str(tmp_path / "a.mp4"), "--views", "arrows,compaction",
                            "--max-frames", "6")
     assert code == 0 and report["frames"] == 6
     assert (tmp_path / "a.mp4").read_bytes()[4:8] == b"ftyp", "an MP4 container"
     assert count_frames(tmp_path / "a.mp4") == 6
-    assert report["steps"][0] == "morton" and report["steps"][-1] == "collapse", "first and last steps kept"
+    assert report["steps"][0] == "morton_codes" and report["steps"][-1] == "collapse", "first and last steps kept"
     assert not list(tmp_path.glob(".*.tmp")), "the temporary file was renamed into place"
 
 
@@ -53,7 +53,7 @@ def test_detail_shows_every_step_of_the_first_iterations_then_one_per_iteration(
     trace = cached_build("builtin:city", "vectorized", 14, "robust", "adaptive").trace
     picked = frame_steps(trace, detail=2)
     assert picked[:8] == steps(trace)[:8]
-    assert picked[8:-1] == [Step("search", k) for k in range(2, trace.iterations)]
+    assert picked[8:-1] == [Step("nearest_neighbours", k) for k in range(2, trace.iterations)]
     assert picked[-1] == Step("collapse", None)
     assert len(frame_steps(trace, max_frames=10)) == 10
 

@@ -28,8 +28,9 @@ from ploc.viz.views import save_step  # noqa: E402
 SNAPSHOTS = Path(__file__).with_name("snapshots")
 UPDATE = os.environ.get("PLOC_UPDATE_SNAPSHOTS") == "1"
 CASES = {
-    "teaching-merge-2": (Step("merge", 2), ("scene", "neighbours", "merges")),
+    "teaching-merge-2": (Step("mutual_merges", 2), ("scene", "arrows", "merges")),
     "teaching-compaction-2": (Step("compaction", 2), ("compaction",)),
+    "teaching-window-1": (Step("nearest_neighbours", 1), ("window",)),
 }
 
 
@@ -49,6 +50,9 @@ def test_view_matches_its_snapshot(name, tmp_path):
         SNAPSHOTS.mkdir(exist_ok=True)
         with Image.open(fresh) as im:
             im.save(stored, optimize=True)
+        # Never the image just written against itself: a second, separate render is compared.
+        fresh = tmp_path / f"{name}-again.png"
+        save_step(trace, step, fresh, views, dpi=45)
     assert stored.exists(), f"missing snapshot {stored}: regenerate with PLOC_UPDATE_SNAPSHOTS=1"
     assert stored.stat().st_size < 50_000
     a, b = load_rgb(fresh), load_rgb(stored)
@@ -57,3 +61,32 @@ def test_view_matches_its_snapshot(name, tmp_path):
     assert diff.mean() < 1.5 and (diff > 60).mean() < 0.005, (
         f"{name} differs from its snapshot (mean {diff.mean():.2f}, {100 * (diff > 60).mean():.2f}% of pixels); "
         f"fresh image: {fresh}")
+
+
+# What each snapshot must show, whatever its pixels: the palette colour of the view's subject
+# (ploc.viz.style) on at least this many pixels, so a blank or stripped image cannot be stored.
+SUBJECT = {"teaching-merge-2": ("PARTNER", 100), "teaching-compaction-2": ("KEPT", 300),
+           "teaching-window-1": ("WINDOW", 300)}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_snapshot_shows_its_subject(name):
+    from ploc.viz import style
+    from tests.oracles.pictures import colour_pixels, distinct_colours, ink
+
+    image = load_rgb(SNAPSHOTS / f"{name}.png")
+    colour, least = SUBJECT[name]
+    assert ink(image) > 0.05 and distinct_colours(image) > 50, f"{name}: a nearly blank picture"
+    assert colour_pixels(image, getattr(style, colour)) >= least, f"{name}: too few {colour} pixels"
+
+
+def test_the_tolerance_sees_one_iteration_of_change(tmp_path):
+    """The comparison can fail: the same view one iteration later is not within the tolerance."""
+    from tests.oracles.pictures import frame_difference, same_frame
+
+    step, views = CASES["teaching-merge-2"]
+    trace = cached_build("builtin:teaching", "vectorized", 14, "robust", "adaptive").trace
+    later = tmp_path / "later.png"
+    save_step(trace, type(step)(step.name, step.iteration + 1), later, views, dpi=45)
+    stored = load_rgb(SNAPSHOTS / "teaching-merge-2.png")
+    assert not same_frame(load_rgb(later), stored), frame_difference(load_rgb(later), stored)

@@ -32,25 +32,25 @@ def press(stepper, key):
 def test_keys_step_and_jump_iterations(trace):
     s = Stepper(trace)
     last = len(s.steps) - 1
-    assert s.step == Step("morton", None) and describe(trace, s.step) in s.title
+    assert s.step == Step("morton_codes", None) and describe(trace, s.step) in s.title
     press(s, "right")
     assert s.step == Step("sort", None) and s.slider.val == 2, "the slider counts from 1, as the title"
     press(s, "up")
-    assert s.step == Step("search", 0)
+    assert s.step == Step("nearest_neighbours", 0)
     press(s, "right")
     press(s, "up")
-    assert s.step == Step("merge", 1), "up keeps the step and moves one iteration"
-    assert "merge" in s.title and "iteration 1" in s.title
+    assert s.step == Step("mutual_merges", 1), "up keeps the step and moves one iteration"
+    assert "mutual merges" in s.title and "iteration 1" in s.title
     press(s, "pageup")
-    assert s.step == Step("merge", trace.iterations - 1), "clamped to the last iteration"
+    assert s.step == Step("mutual_merges", trace.iterations - 1), "clamped to the last iteration"
     press(s, "down")
-    assert s.step == Step("merge", trace.iterations - 2)
+    assert s.step == Step("mutual_merges", trace.iterations - 2)
     press(s, "end")
     assert s.index == last and s.step.name == "collapse"
     press(s, "right")
     assert s.index == last
     press(s, "down")
-    assert s.step == Step("search", trace.iterations - 1)
+    assert s.step == Step("nearest_neighbours", trace.iterations - 1)
     press(s, "home")
     press(s, "left")
     assert s.index == 0
@@ -63,11 +63,11 @@ def test_slider_and_jump_box(trace):
     s.slider.set_val(8)
     assert s.index == 7 and f"step 8/{len(s.steps)}" in s.title
     s.textbox.set_val("3")  # what pressing enter in the box submits
-    assert s.step == Step("search", 3) and s.slider.val == s.index + 1
+    assert s.step == Step("nearest_neighbours", 3) and s.slider.val == s.index + 1
     s.jump("compaction:2")
     assert s.step == Step("compaction", 2)
     before = s.index
-    s.jump("merge:99")
+    s.jump("mutual_merges:99")
     assert s.index == before and "not in this trace" in s.status and s.help.get_text() == s.status
     s.jump("collapse")
     assert s.step.name == "collapse" and s.status == ""
@@ -84,7 +84,7 @@ def test_typing_in_the_jump_box_does_not_step(trace):
 
 
 def test_click_picks_the_cluster_to_search_around(trace):
-    s = Stepper(trace, step=Step("search", 1))
+    s = Stepper(trace, step=Step("nearest_neighbours", 1))
     s.fig.canvas.draw()
     d = data(trace)
     a, b = d.axes
@@ -94,12 +94,18 @@ def test_click_picks_the_cluster_to_search_around(trace):
     canvas = s.fig.canvas
     canvas.callbacks.process("button_press_event", MouseEvent("button_press_event", canvas, px, py, button=1))
     assert s.options["cluster"] == slot
-    assert s.drawn[2]["view"] == "search" and s.drawn[2]["cluster"] == slot
+    assert s.drawn[2]["view"] == "window" and s.drawn[2]["cluster"] == slot, "the strip follows the scene"
+    assert s.drawn[0]["cluster"] == slot, "the scene marks the same window"
+    # A click on a slot of the strip picks that slot.
+    ax = s.axes[2]
+    px, py = ax.transData.transform((3.5, 0.5))
+    canvas.callbacks.process("button_press_event", MouseEvent("button_press_event", canvas, px, py, button=1))
+    assert s.options["cluster"] == 3 and s.drawn[2]["cluster"] == 3 and s.drawn[0]["cluster"] == 3
 
 
 def test_views_drawn_follow_the_step(trace):
     s = Stepper(trace, views=("scene", "step"))
-    s.go(s.steps.index(Step("merge", 0)))
+    s.go(s.steps.index(Step("mutual_merges", 0)))
     assert [d["view"] for d in s.drawn] == ["scene", "merges"]
     assert s.drawn[1]["merges"] == int((trace.iteration(0)["new_node"] >= 0).sum())
     s.go(s.steps.index(Step("compaction", 0)))
@@ -111,8 +117,8 @@ def test_notebook_viewer_with_ipywidgets(trace, capsys):
     assert box.stepper.controls is False, "inline figures get the widgets' controls, not matplotlib's"
     box.slider.value = 4
     assert box.stepper.index == 4
-    box.jump.value = "merge:2"
-    assert box.stepper.step == Step("merge", 2) and box.slider.value == box.stepper.index
+    box.jump.value = "mutual_merges:2"
+    assert box.stepper.step == Step("mutual_merges", 2) and box.slider.value == box.stepper.index
     box.jump.value = "nonsense"
     assert "unknown step" in box.stepper.status
 
@@ -126,8 +132,12 @@ def test_notebook_viewer_without_ipywidgets(trace, monkeypatch, capsys):
 
 def test_ploc_view_saves_a_step_and_refuses_without_a_display(trace, tmp_path, capsys, monkeypatch):
     path = trace.save(tmp_path / "t.trace")
-    assert main(["view", str(path), "--step", "merge:1", "--save", str(tmp_path / "v.png")]) == 0
-    assert (tmp_path / "v.png").read_bytes()[:4] == b"\x89PNG" and "merge" in capsys.readouterr().out
+    assert main(["view", str(path), "--step", "mutual_merges:1", "--save", str(tmp_path / "v.png")]) == 0
+    assert (tmp_path / "v.png").read_bytes()[:4] == b"\x89PNG" and "mutual merges" in capsys.readouterr().out
+    assert main(["view", str(path), "--step", "merge:1", "--save", str(tmp_path / "v.png")]) == 0, "an alias"
+    assert main(["view", str(path), "--step", "nearest_neighbours:3", "--views", "window",
+                 "--save", str(tmp_path / "w.png")]) == 0
+    assert "nearest-neighbour search" in capsys.readouterr().out
     monkeypatch.delenv("DISPLAY", raising=False)
     assert main(["view", str(path)]) == 2
     assert "needs a display" in capsys.readouterr().err

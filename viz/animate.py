@@ -18,20 +18,21 @@ from ploc.reference.spec.archive import atomic_path
 from ploc.reference.spec.errors import PlocError
 
 from ploc.viz import views as viewlib
-from ploc.viz.steps import Step, steps
+from ploc.viz.steps import NEAREST_NEIGHBOURS, Step, steps
 
 FORMATS = (".gif", ".mp4")
 
 
 def frame_steps(trace, max_frames: int | None = None, detail: int | None = None) -> list[Step]:
     """The steps an animation shows: all of them, or `max_frames` spread evenly (first and last kept).
-    With `detail` = d: every step of the first d iterations, then only the search step of each later
+    With `detail` = d: every step of the first d iterations, then only the nearest_neighbours step of each later
     iteration (one frame per iteration: the clusters shrinking), then collapse."""
     everything = steps(trace)
     if detail is not None:
         if detail < 0:
             raise PlocError(f"--detail must be >= 0, got {detail}")
-        everything = [s for s in everything if s.iteration is None or s.iteration < detail or s.name == "search"]
+        everything = [s for s in everything if s.iteration is None or s.iteration < detail
+                      or s.name == NEAREST_NEIGHBOURS]
     if max_frames is None or len(everything) <= max_frames:
         return everything
     if max_frames < 2:
@@ -40,15 +41,15 @@ def frame_steps(trace, max_frames: int | None = None, detail: int | None = None)
     return [everything[i] for i in picks]
 
 
-def frames(trace, step_list, views=viewlib.DEFAULT_VIEWS, dpi: int = 80, **options):
+def frames(trace, step_list, views=viewlib.DEFAULT_VIEWS, dpi: int = 80, figsize=None, **options):
     """Yield one RGB frame (H, W, 3) uint8 per step, every frame the same size."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=viewlib.figure_size(len(views)), dpi=dpi)
+    fig = Figure(figsize=figsize or viewlib.figure_size(len(views), views), dpi=dpi)
     canvas = FigureCanvasAgg(fig)
     for step in step_list:
-        viewlib.render(fig, trace, step, views, **options)
+        viewlib.render(fig, trace, step, views, reuse_layout=True, **options)
         canvas.draw()
         rgb = np.asarray(canvas.buffer_rgba())[..., :3]
         h, w = rgb.shape[:2]

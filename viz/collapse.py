@@ -1,4 +1,5 @@
-"""Subtree collapsing drawn as a decision chart: each binary node's two costs and what became of it.
+"""Subtree collapsing drawn as a decision chart: each binary node's two costs and what became of it
+(the `costs` view; tree.draw_collapse draws the same decisions on the tree).
 
 For every interior node v of the binary tree the trace records the cost of v as one leaf,
 c_I·SA(v)·n(v), and as an interior node, c_T·SA(v) + C(left) + C(right) (reference/collapse.py).
@@ -19,14 +20,14 @@ STATES = ((2, "becomes a leaf", style.LEAF), (1, "stays interior", style.INTERIO
           (0, "inside a leaf: removed", style.INVALID))
 
 
-def draw_collapse(ax, trace, step_or_iteration=None, max_points: int = 20000) -> dict:
+def draw_costs(ax, trace, step_or_iteration=None, max_points: int = 20000) -> dict:
     """Returns {"view", "step", "nodes", "plotted", "leaves", "interior", "invalid", "collapsible"}
     with counts over all binary nodes (leaves equals the final BVH's leaf count)."""
     c = trace.collapse()
     if c is None:
         style.message(ax, f"no collapse in this trace (leaves = {trace.config.leaves}):\n"
                           "build with --leaves adaptive to record one")
-        return {"view": "collapse", "step": "collapse", "nodes": 0, "plotted": 0, "leaves": 0, "interior": 0,
+        return {"view": "costs", "step": "collapse", "nodes": 0, "plotted": 0, "leaves": 0, "interior": 0,
                 "invalid": 0, "collapsible": 0}
     state, inner_cost = c["state"], c["cost_interior"]
     root_area = float(c["area"][0]) or 1.0
@@ -69,6 +70,6 @@ def draw_collapse(ax, trace, step_or_iteration=None, max_points: int = 20000) ->
                                                                            color=colour, markersize=5))
                       for value, label, colour in STATES]
                  + [("root", dict(kind="line", marker="*", linestyle="none", color="black", markersize=7))],
-                 loc="upper left")
-    return {"view": "collapse", "step": "collapse", "nodes": len(state), "plotted": len(inner),
+                 outside=True, bbox_to_anchor=(0.5, -0.16))
+    return {"view": "costs", "step": "collapse", "nodes": len(state), "plotted": len(inner),
             "collapsible": int(c["collapsible"].sum()), **counts}

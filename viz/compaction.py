@@ -28,6 +28,8 @@ def default_start(trace, k: int, width: int = WINDOW) -> int:
     emptied = np.flatnonzero(trace.iteration(k)["next_position"] < 0)
     c = len(trace.iteration(k)["clusters"])
     first = int(emptied[0]) if len(emptied) else 0
+    if first < width - 4:  # the first merge is in view from slot 0: start there, as a table would
+        return 0
     return int(max(0, min(first - 3, c - width)))
 
 
@@ -115,7 +117,7 @@ def draw_compaction(ax, trace, step_or_iteration=0, start: int | None = None, wi
     style.legend(ax, [("new node (merged pair)", dict(facecolor=style.PARTNER_LIGHT, edgecolor="#666666")),
                       ("cluster kept as it is", dict(facecolor=style.KEPT, edgecolor="#666666")),
                       ("emptied (partner merged)", dict(facecolor=style.EMPTIED, edgecolor="#666666", hatch="////"))],
-                 loc="lower left", ncols=3, bbox_to_anchor=(0.0, -0.02))
+                 loc="upper left", ncols=3, bbox_to_anchor=(0.0, 0.02))
     return {"view": "compaction", "step": str(step), "before": c, "after": after_count, "start": s,
             "shown": len(slots), "prefix": scan[slots], "keep": keep[slots], "next_ids": next_ids[kept],
             "next_positions": position[kept], "arrows": arrows}

@@ -1,12 +1,13 @@
-"""One PLOC iteration in 2D: the search window, the nearest neighbours and the merges.
+"""One PLOC iteration in 2D: one cluster's candidates, every nearest-neighbour arrow, the merges.
 
-`draw_search` zooms on one cluster i and its window of slots i-r .. i+r, with the distance
-d(i, j) = SA(box_i ∪ box_j) to every candidate (as colours and as a bar per slot offset) and the
-union box with the nearest neighbour the trace recorded. `draw_neighbours` draws every cluster's
-arrow to its nearest neighbour and highlights the mutual pairs (nn(nn(i)) = i), the pairs that
-merge. `draw_merges` shows those merges: the two children and the new node's box. All numbers come
-from the trace; the candidates' distances use the reference's surface-area formula
-(tracedata.TraceData.distances), so the nearest neighbour's bar is exactly the trace's distance.
+`draw_candidates` zooms on one cluster i and the clusters of its window (slots i-r .. i+r of
+the array, window.py draws the same window as a strip of slots): each candidate coloured by its
+distance d(i, j) = SA(box_i ∪ box_j), and the union box with the nearest neighbour the trace
+recorded. `draw_arrows` draws every cluster's arrow to its nearest neighbour and highlights the
+mutual pairs (nn(nn(i)) = i), the pairs that merge. `draw_merges` shows those merges: the two
+children and the new node's box. All numbers come from the trace; the candidates' distances use
+the reference's surface-area formula (tracedata.TraceData.distances), so the nearest neighbour's
+distance is exactly the trace's. Legends sit below the axes, never over a candidate.
 """
 
 from __future__ import annotations
@@ -15,58 +16,40 @@ import numpy as np
 
 from ploc.viz import style
 from ploc.viz.scene2d import draw_boxes
-from ploc.viz.steps import as_step, iteration_shown
+from ploc.viz.steps import MUTUAL_MERGES, NEAREST_NEIGHBOURS, as_step, iteration_shown
 from ploc.viz.tracedata import data
+from ploc.viz.window import default_cluster, selected, window
 
 MAX_ARROWS = 3000  # beyond this many arrows a view draws an evenly spaced subset and says so
 MERGES_OUTLINED = 1500  # beyond this many merges the new nodes are filled, not outlined
 
 
-def default_cluster(trace, k: int) -> int:
-    """The slot the search view looks at when none is chosen: the middle of the array."""
-    return len(data(trace).clusters(k)) // 2
-
-
-def window(trace, k: int, i: int) -> np.ndarray:
-    """The candidate slots j of cluster i at iteration k: i-r .. i+r inside the array, j != i."""
-    c = len(data(trace).clusters(k))
-    r = trace.config.radius
-    js = np.arange(max(0, i - r), min(c, i + r + 1))
-    return js[js != i]
-
-
-def draw_search(ax, trace, step_or_iteration=0, cluster: int | None = None, axes=None) -> dict:
-    """The search window of radius r around `cluster` (a slot; default the middle one).
+def draw_candidates(ax, trace, step_or_iteration=0, cluster: int | None = None, axes=None) -> dict:
+    """The candidates of `cluster` (a slot; default the middle one) in the scene, zoomed.
     Returns {"view", "step", "cluster", "candidates", "slots", "distances", "nn", "distance"}."""
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Rectangle
 
-    step = as_step(step_or_iteration, "search")
+    step = as_step(step_or_iteration, NEAREST_NEIGHBOURS)
     k = iteration_shown(trace, step)
     if k is None:
         style.message(ax, "one primitive: no search")
-        return {"view": "search", "step": str(step), "cluster": None, "candidates": 0}
+        return {"view": "candidates", "step": str(step), "cluster": None, "candidates": 0}
     d = data(trace)
     axes = tuple(axes or d.axes)
     a, b = axes
     ids = d.clusters(k)
     it = trace.iteration(k)
-    i = default_cluster(trace, k) if cluster is None else int(cluster)
-    if not 0 <= i < len(ids):
-        from ploc.reference.spec.errors import TraceError
-
-        raise TraceError(f"cluster slot {i} is out of range: iteration {k} has {len(ids)} clusters")
+    i = selected(trace, k, cluster)
     js = window(trace, k, i)
     dist = d.distances(k, i, js)
     nn, nn_distance = int(it["nn"][i]), it["distance"][i]
 
-    # Zoom on the window, leaving the lower quarter for the bar chart of distances.
+    # Zoom on the window's clusters; the legend goes below the axes.
     shown = np.concatenate([[ids[i]], ids[js]])
     lo, hi = d.lo[shown].min(axis=0).astype(np.float64), d.hi[shown].max(axis=0).astype(np.float64)
-    span = hi - lo
     lo_b, hi_b = lo.copy(), hi.copy()
-    lo_b[b] -= 0.45 * max(span[b], span[a] * 0.5)
-    # Widen the narrower side so the zoom is about square and the legend and bars have room.
+    # Widen the narrower side so the zoom is about square.
     width, height = hi_b[a] - lo_b[a], hi_b[b] - lo_b[b]
     for axis, have, want in ((a, width, 0.9 * height), (b, height, 0.9 * width)):
         if have < want:
@@ -95,59 +78,29 @@ def draw_search(ax, trace, step_or_iteration=0, cluster: int | None = None, axes
     ax.plot(*nn_centre, "o", color=style.PARTNER, markersize=5, zorder=6)
     mutual = int(it["nn"][nn]) == i
 
-    _distance_bars(ax, js - i, dist, nn - i, trace.config.radius)
-    style.title(ax, f"search window of slot {i} (±{trace.config.radius}): nearest neighbour slot {nn}"
+    style.title(ax, f"slot {i}'s candidates: nearest neighbour {nn}"
                     f"{' (mutual)' if mutual else ''}")
     style.legend(ax, [(f"cluster {i}", dict(kind="line", marker="o", markersize=8, markerfacecolor="none",
                                             markeredgecolor=style.CHOSEN, linestyle="none")),
                       ("candidates: near → far", dict(facecolor=style.cmap(style.DISTANCE_CMAP)(0.35), alpha=0.5)),
                       (f"nearest neighbour {nn}", dict(kind="line", color=style.PARTNER, linewidth=2.2)),
                       (f"box {i} ∪ box {nn}: d = {float(nn_distance):.4g}",
-                       dict(kind="line", color=style.PARTNER, linestyle="--"))], loc="upper left")
-    return {"view": "search", "step": str(step), "cluster": i, "candidates": len(js), "slots": js,
+                       dict(kind="line", color=style.PARTNER, linestyle="--"))], outside=True)
+    return {"view": "candidates", "step": str(step), "cluster": i, "candidates": len(js), "slots": js,
             "distances": dist, "nn": nn, "distance": nn_distance}
 
 
-def _distance_bars(ax, offsets, dist, nn_offset, radius) -> None:
-    """An inset bar chart along the bottom: d(i, i+offset) for every offset in the window."""
-    inset = ax.inset_axes([0.08, 0.05, 0.88, 0.22])
-    norm_d = (dist - dist.min()) / max(float(dist.max() - dist.min()), 1e-30)
-    colours = style.cmap(style.DISTANCE_CMAP)(norm_d)
-    colours[offsets == nn_offset] = (0.84, 0.15, 0.16, 1.0)
-    # Log scale: the nearest candidates are often 100 times nearer than the far ones.
-    positive = dist[dist > 0]
-    floor = float(positive.min()) / 2 if len(positive) else 1e-30
-    top = max(float(dist.max()), floor * 4)
-    inset.bar(offsets, np.maximum(dist, floor) - floor, bottom=floor, color=colours, width=0.8)
-    inset.set_yscale("log")
-    nn_d = dist[offsets == nn_offset]
-    if len(nn_d):
-        y = max(float(nn_d[0]), floor) * 1.6
-        inset.plot([nn_offset], [y], marker="v", color=style.PARTNER, markersize=4)
-        inset.text(nn_offset, y * 1.7, "nn", color=style.PARTNER, fontsize=6, ha="center")
-    inset.axvline(0, color=style.CHOSEN, linewidth=0.8)
-    inset.set_xlim(-radius - 0.7, radius + 0.7)
-    inset.set_ylim(floor, top * 2.5)
-    inset.set_xlabel("candidate slot offset j − i", fontsize=6, labelpad=1)
-    inset.set_ylabel("d(i, j), log", fontsize=6, labelpad=1)
-    from matplotlib.ticker import NullFormatter
-
-    inset.yaxis.set_minor_formatter(NullFormatter())  # log minor labels would crowd the little chart
-    inset.tick_params(which="both", labelsize=5.5, length=2, pad=1)
-    inset.patch.set_alpha(0.85)
-
-
-def draw_neighbours(ax, trace, step_or_iteration=0, axes=None, max_arrows: int = MAX_ARROWS) -> dict:
+def draw_arrows(ax, trace, step_or_iteration=0, axes=None, max_arrows: int = MAX_ARROWS) -> dict:
     """Every cluster's arrow to its nearest neighbour; mutual pairs as red bars.
     Returns {"view", "step", "arrows", "mutual_pairs", "mutual_total", "pairs", "subsampled"}:
     `pairs` are the (i, nn(i)) slot pairs drawn in red."""
     from matplotlib.collections import LineCollection
 
-    step = as_step(step_or_iteration, "search")
+    step = as_step(step_or_iteration, NEAREST_NEIGHBOURS)
     k = iteration_shown(trace, step)
     if k is None:
         style.message(ax, "one primitive: no nearest neighbours")
-        return {"view": "neighbours", "step": str(step), "arrows": 0, "mutual_pairs": 0, "mutual_total": 0,
+        return {"view": "arrows", "step": str(step), "arrows": 0, "mutual_pairs": 0, "mutual_total": 0,
                 "pairs": np.zeros((0, 2), np.int64), "subsampled": False}
     d = data(trace)
     axes = tuple(axes or d.axes)
@@ -181,8 +134,8 @@ def draw_neighbours(ax, trace, step_or_iteration=0, axes=None, max_arrows: int =
     style.legend(ax, [("nn(i): i → its nearest neighbour", dict(kind="line", color=style.ARROW, marker=">",
                                                                markersize=4, linewidth=1)),
                       ("mutual pair: nn(nn(i)) = i, merges", dict(kind="line", color=style.PARTNER, linewidth=2.4,
-                                                                  marker="o", markersize=3))])
-    return {"view": "neighbours", "step": str(step), "arrows": len(single_drawn), "mutual_pairs": len(pairs_drawn),
+                                                                  marker="o", markersize=3))], outside=True)
+    return {"view": "arrows", "step": str(step), "arrows": len(single_drawn), "mutual_pairs": len(pairs_drawn),
             "mutual_total": len(lower), "pairs": np.stack([pairs_drawn, nn[pairs_drawn]], 1), "subsampled": subsampled}
 
 
@@ -198,7 +151,7 @@ def draw_merges(ax, trace, step_or_iteration=0, axes=None) -> dict:
     Returns {"view", "step", "merges", "new_nodes", "unmerged"}."""
     from matplotlib.collections import LineCollection, PolyCollection
 
-    step = as_step(step_or_iteration, "merge")
+    step = as_step(step_or_iteration, MUTUAL_MERGES)
     k = iteration_shown(trace, step)
     if k is None:
         style.message(ax, "one primitive: no merges")
@@ -240,5 +193,6 @@ def draw_merges(ax, trace, step_or_iteration=0, axes=None) -> dict:
         dict(facecolor="none", edgecolor=style.PARTNER, linewidth=1.4)
     style.legend(ax, [("new node: box of the merged pair", new_style)]
                  + ([] if crowded else [("its two children", dict(facecolor=style.PARTNER_LIGHT))])
-                 + [("no mutual partner: waits", dict(facecolor=style.CONTEXT_FACE, edgecolor=style.CONTEXT_EDGE))])
+                 + [("no mutual partner: waits", dict(facecolor=style.CONTEXT_FACE, edgecolor=style.CONTEXT_EDGE))],
+                 outside=True)
     return {"view": "merges", "step": str(step), "merges": count, "new_nodes": new, "unmerged": len(stay)}

@@ -51,7 +51,10 @@ def view(trace, views=INTERACTIVE_VIEWS, step=0, **options):
     if live_backend():
         import matplotlib.pyplot as plt
 
-        stepper = Stepper(trace, fig=plt.figure(figsize=(4.6 * len(views) + 0.2, 5.6)), views=views, step=step,
+        from ploc.viz.views import figure_size
+
+        width, height = figure_size(len(views), views)
+        stepper = Stepper(trace, fig=plt.figure(figsize=(width, height + 0.6)), views=views, step=step,
                           **options)
         return stepper
     widgets = _ipywidgets()
@@ -67,7 +70,7 @@ def view(trace, views=INTERACTIVE_VIEWS, step=0, **options):
 def _inline_widget(widgets, stepper: Stepper):
     slider = widgets.IntSlider(value=stepper.index, min=0, max=len(stepper.steps) - 1, description="step",
                                continuous_update=False, layout=widgets.Layout(width="60%"))
-    jump = widgets.Text(value="", placeholder="iteration or merge:3", description="jump to",
+    jump = widgets.Text(value="", placeholder="iteration or mutual_merges:3", description="jump to",
                         continuous_update=False, layout=widgets.Layout(width="25%"))
     status = widgets.HTML(value="")
     out = widgets.Output()

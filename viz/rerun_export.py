@@ -22,7 +22,7 @@ from ploc.reference.spec.archive import atomic_path
 from ploc.reference.spec.errors import PlocError
 
 from ploc.viz.neighbours import _subsample
-from ploc.viz.steps import describe, steps
+from ploc.viz.steps import COMPACTION, MORTON_CODES, MUTUAL_MERGES, NEAREST_NEIGHBOURS, SORT, describe, steps
 from ploc.viz.tracedata import data
 
 MAX_ITEMS = 20000
@@ -63,13 +63,13 @@ def export(trace, path, max_items: int = MAX_ITEMS) -> dict:
             rec.set_time("step", sequence=index)
             log("ploc/step", rr.TextLog(describe(trace, step)))
             if step.iteration is None:
-                count = trace.primitives if step.name in ("morton", "sort") else int((trace.bvh().left < 0).sum())
+                count = trace.primitives if step.name in (MORTON_CODES, SORT) else int((trace.bvh().left < 0).sum())
                 log("ploc/clusters", rr.Scalars(float(count)))
                 continue
             k = step.iteration
             ids = d.clusters(k)
-            log("ploc/clusters", rr.Scalars(float(len(ids) if step.name != "compaction" else len(d.clusters(k + 1)))))
-            if step.name == "search":
+            log("ploc/clusters", rr.Scalars(float(len(ids) if step.name != COMPACTION else len(d.clusters(k + 1)))))
+            if step.name == NEAREST_NEIGHBOURS:
                 shown = _subsample(np.arange(len(ids)), max_items)
                 lo, hi = d.lo[ids[shown]], d.hi[ids[shown]]
                 log("ploc/clusters_3d", rr.Boxes3D(mins=lo, sizes=hi - lo, class_ids=shown.astype(np.uint16) % 65535))
@@ -77,7 +77,7 @@ def export(trace, path, max_items: int = MAX_ITEMS) -> dict:
                 centres = d.centres(ids)
                 log("ploc/neighbours", rr.Arrows3D(origins=centres[shown], vectors=centres[nn[shown]] - centres[shown],
                                                    colors=[80, 80, 80]))
-            elif step.name == "merge":
+            elif step.name == MUTUAL_MERGES:
                 lower = _subsample(d.mutual(k), max_items)
                 nn = trace.iteration(k)["nn"]
                 centres = d.centres(ids)

@@ -1,12 +1,14 @@
-"""The scene projected to 2D: cluster boxes at a step, and the Morton curve through the centroids.
+"""The scene projected to 2D: cluster boxes at a step, and the Morton curve through the clusters.
 
 `draw_scene` shows what the cluster array holds at a step (the primitives before the first
 iteration, the clusters at the start of an iteration, the array after its compaction, the leaves
-after collapsing), each box coloured by its slot in Morton order. `draw_morton` shows step 2 and
-3 of the design: the centroids coloured by their Morton code over the coarsest quantisation cells,
-then the curve that visits them in sorted order (and, during the iterations, the cluster array,
-which keeps that order). Boxes and lines go into one PolyCollection / LineCollection each, so a
-bunny-sized trace draws in about a second.
+after collapsing), each box coloured by its slot in Morton order, the colours the window strip
+(window.py) uses for the same slots. At the nearest-neighbour and mutual-merge steps it also marks
+the selected cluster, its window's candidates and the arrow to its nearest neighbour, so the
+strip and the scene show one window twice. `draw_curve` draws the Morton curve through the
+centroids of the current cluster array in slot order (the sort's order, which the array keeps);
+codes.py draws the codes themselves. Boxes and lines go into one PolyCollection /
+LineCollection each, so a bunny-sized trace draws in about a second.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ploc.viz import style
-from ploc.viz.steps import as_step
+from ploc.viz.steps import COLLAPSE, COMPACTION, MORTON_CODES, MUTUAL_MERGES, NEAREST_NEIGHBOURS, SORT, as_step
 from ploc.viz.tracedata import data
 
 LABEL_LIMIT = 64  # number the points when there are at most this many
@@ -24,7 +26,7 @@ def shown_boxes(trace, step) -> tuple[np.ndarray, np.ndarray, str]:
     """(lo, hi, what) of the boxes the scene view draws at `step`, in Morton order."""
     d = data(trace)
     n, iterations = trace.primitives, trace.iterations
-    if step.name == "collapse":
+    if step.name == COLLAPSE:
         bvh = trace.bvh()
         leaves = np.flatnonzero(bvh.left < 0)
         leaves = leaves[np.argsort(bvh.first[leaves], kind="stable")]
@@ -33,10 +35,10 @@ def shown_boxes(trace, step) -> tuple[np.ndarray, np.ndarray, str]:
         first_on_curve = np.minimum.reduceat(sorted_position, bvh.first[leaves])
         leaves = leaves[np.argsort(first_on_curve, kind="stable")]
         return bvh.lo[leaves], bvh.hi[leaves], "leaves after collapsing"
-    if step.name in ("morton", "sort"):
+    if step.name in (MORTON_CODES, SORT):
         ids = np.arange(n - 1, 2 * n - 1)
         return d.lo[ids], d.hi[ids], "primitive boxes"
-    if step.name == "compaction":
+    if step.name == COMPACTION:
         ids = d.clusters(step.iteration + 1)
         what = "clusters after compaction" if step.iteration + 1 < iterations else "cluster after compaction: the root"
         return d.lo[ids], d.hi[ids], what
@@ -70,55 +72,74 @@ def draw_boxes(ax, lo, hi, axes, colours, alpha=0.35, zorder=1.0, edge_darken=0.
     return coll
 
 
-def draw_scene(ax, trace, step_or_iteration=0, axes=None) -> dict:
+def draw_scene(ax, trace, step_or_iteration=0, axes=None, cluster: int | None = None) -> dict:
     """Cluster boxes at a step, projected onto `axes` (default: TraceData.axes, usually xy).
-    Returns {"view", "step", "boxes", "primitives"}: boxes drawn equals the clusters at that step."""
-    step = as_step(step_or_iteration, "search")
+    Returns {"view", "step", "boxes", "primitives", "cluster"}: boxes drawn equals the clusters at
+    that step; `cluster` the slot whose window is marked (None when none is)."""
+    step = as_step(step_or_iteration, NEAREST_NEIGHBOURS)
     d = data(trace)
     axes = tuple(axes or d.axes)
     lo, hi, what = shown_boxes(trace, step)
     prims = draw_primitives(ax, trace, axes)
     draw_boxes(ax, lo, hi, axes, style.morton_colours(len(lo)))
     style.frame(ax, d.lo[0], d.hi[0], axes)
+    marked = None
+    if step.name in (NEAREST_NEIGHBOURS, MUTUAL_MERGES) and trace.iterations:
+        marked = _mark_window(ax, trace, step.iteration, cluster, axes)
     style.title(ax, f"{len(lo):,} {what}")
-    style.morton_colourbar(ax, len(lo), "slot in Morton order" if step.name != "collapse" else "leaf in Morton order")
-    return {"view": "scene", "step": str(step), "boxes": len(lo), "primitives": prims}
+    style.morton_colourbar(ax, len(lo), "slot" if step.name != COLLAPSE else "leaf")
+    return {"view": "scene", "step": str(step), "boxes": len(lo), "primitives": prims, "cluster": marked}
 
 
-def draw_morton(ax, trace, step_or_iteration="sort", axes=None) -> dict:
-    """Morton codes (step morton: centroids coloured by code over the coarse cells) or the Morton
-    curve (other steps: the polyline through the centroids of the current cluster array, in order).
-    Returns {"view", "step", "points", "segments", "order"}; `order` lists the node ids (or, at
-    step morton, the primitive indices) in the order drawn."""
+def _mark_window(ax, trace, k: int, cluster, axes) -> int:
+    """The selected cluster (blue), its candidates (blue dashed outlines) and its nn arrow (red)."""
+    from matplotlib.collections import PolyCollection
+
+    from ploc.viz.window import selected, window
+
+    d = data(trace)
+    a, b = axes
+    ids = d.clusters(k)
+    i = selected(trace, k, cluster)
+    js = window(trace, k, i)
+    nn = int(trace.iteration(k)["nn"][i])
+    count = len(ids)
+    ax.add_collection(PolyCollection(style.box_quads(d.lo[ids[js]], d.hi[ids[js]], axes), facecolors="none",
+                                     edgecolors=style.CHOSEN, linestyles="--", linewidths=0.9 if count <= 500 else 0.5,
+                                     zorder=3))
+    ax.add_collection(PolyCollection(style.box_quads(d.lo[ids[[i]]], d.hi[ids[[i]]], axes), facecolors="none",
+                                     edgecolors=style.CHOSEN, linewidths=2.2, zorder=4))
+    p, q = d.centres(ids[[i, nn]])[:, [a, b]]
+    ax.annotate("", xy=q, xytext=p, zorder=5,
+                arrowprops=dict(arrowstyle="-|>", color=style.PARTNER, linewidth=1.8, mutation_scale=10))
+    ax.plot(*p, "o", color=style.CHOSEN, markersize=4, zorder=5)
+    r = trace.config.radius
+    style.legend(ax, [(f"slot {i}", dict(facecolor="none", edgecolor=style.CHOSEN, linewidth=2)),
+                      (f"its window: slots {max(0, i - r)}..{min(count - 1, i + r)}",
+                       dict(facecolor="none", edgecolor=style.CHOSEN, linestyle="--")),
+                      (f"its nearest neighbour: slot {nn}", dict(kind="line", color=style.PARTNER, linewidth=1.8))],
+                 outside=True)
+    return i
+
+
+def draw_curve(ax, trace, step_or_iteration=SORT, axes=None) -> dict:
+    """The Morton curve: the polyline through the centroids of the cluster array at the step, in
+    slot order (the sorted primitives at morton_codes and sort). Returns {"view", "step",
+    "points", "segments", "order"}; `order` lists the node ids (at sort: the primitive indices)
+    in the order drawn."""
     from matplotlib.collections import LineCollection
 
-    step = as_step(step_or_iteration, "search")
+    step = as_step(step_or_iteration, SORT)
     d = data(trace)
     axes = tuple(axes or d.axes)
     a, b = axes
     n = trace.primitives
     style.frame(ax, d.lo[0], d.hi[0], axes)
-    if step.name == "morton":
-        leaf = (n - 1) + np.argsort(trace.arrays["sort/order"], kind="stable")  # each primitive's leaf
-        centres = d.centres(leaf)
-        rank = np.argsort(np.argsort(trace.arrays["morton/codes"], kind="stable"), kind="stable")
-        _morton_cells(ax, trace, axes)
-        ax.scatter(centres[:, a], centres[:, b], c=rank, cmap=style.MORTON_CMAP, s=_dot(n), zorder=3,
-                   linewidths=0, vmin=0, vmax=max(n - 1, 1))
-        if n <= LABEL_LIMIT:  # the leading bits choose the coarse cells: show those
-            bits = trace.config.morton_bits
-            for p, code in enumerate(trace.arrays["morton/codes"].tolist()):
-                ax.annotate(f"{code >> (bits - 6):06b}…", centres[p, [a, b]], fontsize=5, xytext=(2, 2),
-                            textcoords="offset points", color="#333333")
-        style.title(ax, f"Morton codes of {n:,} centroids (colour = code)")
-        style.morton_colourbar(ax, n, "Morton code: low to high")
-        return {"view": "morton", "step": str(step), "points": n, "segments": 0,
-                "order": np.arange(n, dtype=np.int64)}
-    if step.name in ("morton", "sort") or trace.iterations == 0:
+    if step.name in (MORTON_CODES, SORT) or trace.iterations == 0:
         ids, what = np.arange(n - 1, 2 * n - 1), "sorted primitives"
-    elif step.name == "collapse":
+    elif step.name == COLLAPSE:
         ids, what = d.clusters(trace.iterations - 1), f"clusters of iteration {trace.iterations - 1}"
-    elif step.name == "compaction":
+    elif step.name == COMPACTION:
         ids, what = d.clusters(step.iteration + 1), "clusters after compaction"
     else:
         ids, what = d.clusters(step.iteration), f"clusters of iteration {step.iteration}"
@@ -141,38 +162,14 @@ def draw_morton(ax, trace, step_or_iteration="sort", axes=None) -> dict:
     style.legend(ax, [("first slot", dict(kind="line", marker="o", markersize=6, markerfacecolor="none",
                                           color="black", linestyle="none")),
                       ("curve in slot order", dict(kind="line", color=style.morton_colours(3)[1], linewidth=1.6))],
-                 loc="upper left")
-    style.morton_colourbar(ax, count, "slot in Morton order")
-    if step.name == "sort" or trace.iterations == 0:
+                 outside=True)
+    style.morton_colourbar(ax, count, "slot")
+    if step.name in (MORTON_CODES, SORT) or trace.iterations == 0:
         order = trace.arrays["sort/order"].astype(np.int64)
     else:
         order = ids.astype(np.int64)
-    return {"view": "morton", "step": str(step), "points": count, "segments": max(count - 1, 0), "order": order}
+    return {"view": "curve", "step": str(step), "points": count, "segments": max(count - 1, 0), "order": order}
 
 
 def _dot(count: int) -> float:
     return 28 if count <= 64 else 12 if count <= 1000 else 5 if count <= 5000 else 1.5 if count <= 20000 else 0.5
-
-
-def _morton_cells(ax, trace, axes, level: int = 3) -> None:
-    """The 2^level coarsest quantisation cells per axis, in input coordinates (the frame bounds
-    are stored in the normalised frame: multiply back by 2^E, exact for a power of two)."""
-    from matplotlib.collections import LineCollection
-
-    e = int(trace.arrays["frame/exponent"][0])
-    lo = np.ldexp(trace.arrays["morton/frame_lo"].astype(np.float64), e)
-    hi = np.ldexp(trace.arrays["morton/frame_hi"].astype(np.float64), e)
-    a, b = axes
-    cells = 2 ** level
-    lines = []
-    for axis, other in ((a, b), (b, a)):
-        if hi[axis] <= lo[axis]:
-            continue
-        for t in np.linspace(lo[axis], hi[axis], cells + 1):
-            p0, p1 = np.zeros(2), np.zeros(2)
-            i, j = (0, 1) if axis == a else (1, 0)
-            p0[i] = p1[i] = t
-            p0[j], p1[j] = lo[other], hi[other]
-            lines.append([p0, p1])
-    if lines:
-        ax.add_collection(LineCollection(lines, colors="#9e9e9e", linewidths=0.5, linestyles=":", zorder=1))

@@ -8,8 +8,9 @@ step's name and numbers. Controls:
     page up / down     ten iterations later / earlier
     home / end         first / last step
     slider             any step
-    "jump to" box      an iteration number (its search step) or a step such as merge:3 or collapse
-    click a cluster    the search view looks around that cluster
+    "jump to" box      an iteration number (its nearest_neighbours step) or a step such as
+                       mutual_merges:3 (or merge:3) or collapse
+    click a cluster    in the scene, or a slot in the window strip: the window views look around it
 
 The logic is plain Python on a Figure, so it runs headless (Agg) in tests, in a GUI window
 (`ploc view`), and in Jupyter with the ipympl backend; notebook.py wraps it for inline notebooks.
@@ -22,12 +23,12 @@ import numpy as np
 from ploc.reference.spec.errors import PlocError
 
 from ploc.viz import views as viewlib
-from ploc.viz.steps import Step, parse, steps
+from ploc.viz.steps import NEAREST_NEIGHBOURS, Step, as_step, parse, steps
 from ploc.viz.tracedata import data
 
 HELP = ("→ ← step   ↑ ↓ iteration   PgUp PgDn ±10 iterations   Home End   "
-        "click a cluster to search around it")
-INTERACTIVE_VIEWS = ("scene", "step", "search")
+        "click a cluster or a slot to look at its window")
+INTERACTIVE_VIEWS = viewlib.DEFAULT_VIEWS
 
 
 class Stepper:
@@ -38,16 +39,14 @@ class Stepper:
         self.steps = steps(trace)
         self.views = viewlib.parse_views(views)
         self.options = dict(options)
-        width, height = viewlib.figure_size(len(self.views))
+        width, height = viewlib.figure_size(len(self.views), self.views)
         self.fig = fig if fig is not None else Figure(figsize=(width, height + (0.6 if controls else 0)))
         self.controls = controls
         self.index = -1
         self.status = ""
         self.drawn: list[dict] = []
         self._syncing = False
-        bottom = 0.16 if controls else 0.06
-        grid = self.fig.add_gridspec(1, len(self.views), left=0.035, right=0.985, bottom=bottom, top=0.86, wspace=0.14)
-        self.axes = [self.fig.add_subplot(grid[0, i]) for i in range(len(self.views))]
+        self.axes: list = []  # laid out again at every step: a wide view takes a row of its own
         self.slider = self.textbox = self.help = None
         if controls:
             self._add_controls()
@@ -62,11 +61,12 @@ class Stepper:
     def _add_controls(self) -> None:
         from matplotlib.widgets import Slider, TextBox
 
-        slider_ax = self.fig.add_axes([0.08, 0.055, 0.56, 0.03])
+        h = self.fig.get_figheight()
+        slider_ax = self.fig.add_axes([0.08, 0.3 / h, 0.56, 0.2 / h])
         # The slider counts steps from 1, as the title does ("step 7/99").
         self.slider = Slider(slider_ax, "step", 1, max(len(self.steps), 2), valinit=1, valstep=1, valfmt="%d")
         self.slider.on_changed(self._slider_moved)
-        box_ax = self.fig.add_axes([0.76, 0.045, 0.08, 0.045])
+        box_ax = self.fig.add_axes([0.76, 0.27 / h, 0.1, 0.28 / h])
         self.textbox = TextBox(box_ax, "jump to ", initial="", textalignment="center")
         self.textbox.on_submit(self.jump)
         self.help = self.fig.text(0.5, 0.008, HELP, ha="center", va="bottom", fontsize=7.5, color="#555555")
@@ -80,11 +80,11 @@ class Stepper:
     def _index(self, step) -> int:
         if isinstance(step, (int, np.integer)):
             return int(step)
-        if isinstance(step, str):
-            step = parse(step)
+        step = parse(step) if isinstance(step, str) else as_step(step)
         if step not in self.steps:
-            raise PlocError(f"step {step} is not in this trace (steps: morton, sort, search/merge/compaction:0.."
-                            f"{self.trace.iterations - 1}{', collapse' if self.steps[-1].name == 'collapse' else ''})")
+            raise PlocError(f"step {step} is not in this trace (steps: morton_codes, sort, nearest_neighbours/"
+                            f"mutual_merges/compaction:0..{self.trace.iterations - 1}"
+                            f"{', collapse' if self.steps[-1].name == 'collapse' else ''})")
         return self.steps.index(step)
 
     def go(self, index: int) -> None:
@@ -102,7 +102,8 @@ class Stepper:
         self.go(self.index + delta)
 
     def move_iterations(self, delta: int) -> None:
-        """The same step `delta` iterations later (clamped); from morton/sort/collapse, the nearest search."""
+        """The same step `delta` iterations later (clamped); from morton_codes/sort/collapse, the
+        nearest nearest_neighbours step."""
         k_last = self.trace.iterations - 1
         if k_last < 0:
             return
@@ -110,7 +111,7 @@ class Stepper:
         if step.iteration is None:
             if (step.name == "collapse") == (delta > 0):
                 return
-            target = Step("search", 0 if delta > 0 else k_last)
+            target = Step(NEAREST_NEIGHBOURS, 0 if delta > 0 else k_last)
         else:
             target = Step(step.name, min(max(step.iteration + delta, 0), k_last))
         self.go(self.steps.index(target))
@@ -145,19 +146,26 @@ class Stepper:
             getattr(self, action[0])(action[1])
 
     def on_click(self, event) -> None:
-        """A click on a 2D view picks the nearest cluster centre as the search view's cluster."""
-        if event.inaxes not in self.axes or event.xdata is None or "search" not in self.views:
+        """A click on a 2D view picks the nearest cluster centre, a click on the window strip the
+        slot under it: the window views (window, candidates, scene) then look around it."""
+        if event.inaxes not in self.axes or event.xdata is None:
             return
         view = viewlib.resolve(self.views[self.axes.index(event.inaxes)], self.step)
-        if view not in ("scene", "neighbours", "merges", "morton", "search"):
-            return
         k = self._iteration()
         if k is None:
             return
         d = data(self.trace)
-        a, b = self.options.get("axes") or d.axes
-        centres = d.centres(d.clusters(k))[:, [a, b]]
-        slot = int(np.argmin((centres[:, 0] - event.xdata) ** 2 + (centres[:, 1] - event.ydata) ** 2))
+        count = len(d.clusters(k))
+        if view == "window":
+            slot = int(np.floor(event.xdata))
+            if not 0 <= slot < count:
+                return
+        elif view in ("scene", "arrows", "merges", "curve", "candidates"):
+            a, b = self.options.get("axes") or d.axes
+            centres = d.centres(d.clusters(k))[:, [a, b]]
+            slot = int(np.argmin((centres[:, 0] - event.xdata) ** 2 + (centres[:, 1] - event.ydata) ** 2))
+        else:
+            return
         if slot != self.options.get("cluster"):
             self.options["cluster"] = slot
             self.redraw()
@@ -176,11 +184,14 @@ class Stepper:
         chosen = options.get("cluster")
         if k is not None and chosen is not None and chosen >= len(data(self.trace).clusters(k)):
             options["cluster"] = None  # the chosen slot no longer exists in this shorter array
-        self.drawn = []
-        for ax, view in zip(self.axes, self.views):
-            ax.clear()
-            self.drawn.append(viewlib.draw(ax, self.trace, view, step, **options))
-        self.fig.suptitle(viewlib.headline(self.trace, step), fontsize=9.5)
+        for ax in self.axes:
+            ax.remove()
+        height = self.fig.get_figheight()
+        bottom = (0.75 if self.controls else 0.0) / height  # the slider, jump box and help line
+        names = [viewlib.resolve(v, step) for v in self.views]
+        self.axes = viewlib.layout(self.fig, names, bottom=bottom)
+        self.drawn = [viewlib.draw(ax, self.trace, view, step, **options) for ax, view in zip(self.axes, self.views)]
+        self.fig.suptitle(viewlib.headline(self.trace, step, self.fig.get_figwidth()), fontsize=10)
         self._show_status()
 
     def _show_status(self) -> None:

@@ -7,6 +7,11 @@
     context          light grey      other nearest-neighbour arrows             dark grey
     distance         plasma, near (dark purple) to far (yellow), in the search window
     collapse         green: becomes a leaf, blue: stays interior, grey: inside a leaf (removed)
+    window           pale blue band behind the slots i-r .. i+r of the selected cluster
+    Morton bits      x red, y green, z blue (the axes' usual colours), size bits (extended) grey
+
+Legends and colour keys sit outside a view's axes (below them), so they never cover what the
+view draws; `legend(..., outside=True)` places one there.
 """
 
 from __future__ import annotations
@@ -27,6 +32,10 @@ LEAF = "#2ca02c"
 INTERIOR = "#1f77b4"
 INVALID = "#c7c7c7"
 PRIMITIVE = "#b0b0b0"
+WINDOW = "#dbe9f8"
+BAR = "#7a7a7a"
+AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f5fbf")  # x, y, z
+SIZE_BIT = "#8c8c8c"
 AXIS_NAMES = "xyz"
 
 
@@ -72,23 +81,28 @@ def title(ax, text: str) -> None:
     ax.set_title(text, fontsize=9)
 
 
-def morton_colourbar(ax, count: int, label: str = "Morton order") -> None:
-    """A small horizontal bar inside the axes: first slot to last, the key to the box colours."""
+def morton_colourbar(ax, count: int, label: str = "slot") -> None:
+    """A small horizontal bar below the axes: first slot (or leaf, code) to last in Morton order,
+    the key to the box colours."""
     import matplotlib as mpl
 
     if count < 2:
         return
-    cax = ax.inset_axes([0.62, 0.03, 0.35, 0.025])
+    cax = ax.inset_axes([0.68, -0.05, 0.3, 0.022])  # below the axes, right: never over a box
     bar = mpl.colorbar.ColorbarBase(cax, cmap=cmap(MORTON_CMAP), orientation="horizontal",
                                     norm=mpl.colors.Normalize(0, count - 1))
     bar.set_ticks([0, count - 1])
     bar.set_ticklabels(["first", "last"])
-    cax.tick_params(labelsize=6, length=2, pad=1)
-    cax.set_title(label, fontsize=6, pad=2)
+    cax.tick_params(labelsize=6.5, length=2, pad=1)
+    first, last = cax.get_xticklabels()
+    first.set_horizontalalignment("left")  # inside the bar's width, clear of a legend on the left
+    last.set_horizontalalignment("right")
+    cax.set_xlabel(f"{label} in Morton order", fontsize=6.5, labelpad=1)
 
 
-def legend(ax, items, loc: str = "upper left", **kw) -> None:
-    """items: (label, matplotlib handle-kwargs) pairs, drawn as patches or lines."""
+def legend(ax, items, loc: str = "upper left", outside: bool = False, **kw) -> None:
+    """items: (label, matplotlib handle-kwargs) pairs, drawn as patches or lines. `outside`: below
+    the axes, centred, in columns (the default for views that draw a scene)."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -97,7 +111,12 @@ def legend(ax, items, loc: str = "upper left", **kw) -> None:
         style = dict(style)
         kind = style.pop("kind", "patch")
         handles.append(Line2D([], [], label=label, **style) if kind == "line" else Patch(label=label, **style))
-    ax.legend(handles=handles, loc=loc, fontsize=6.5, framealpha=0.85, borderaxespad=0.3, handlelength=1.6, **kw)
+    if outside:
+        kw.setdefault("bbox_to_anchor", (0.0, -0.045))
+        kw.setdefault("ncols", 1)
+        loc = "upper center" if kw["bbox_to_anchor"][0] > 0.2 else "upper left"
+    ax.legend(handles=handles, loc=loc, fontsize=6.5, framealpha=0.85, borderaxespad=0.3, handlelength=1.6,
+              columnspacing=1.0, **kw)
 
 
 def message(ax, text: str) -> None:

@@ -5,6 +5,8 @@ Writes into docs/generated/ (gitignored), which the pages link to:
     lessons/NN.txt     what `ploc lesson run N` printed during this build (the pages include it)
     figures/*.png      views of real traces (ploc.viz.views.save_step) and plots of measured numbers
     figures/*.gif      animations of real traces (ploc.viz.animate.animate, what `ploc animate` writes)
+    steppers/NAME/     the frames of a stepper, and NAME.txt / NAME.top.txt / NAME.html to show them
+                       (docs/tools/stepper.py: previous, play/pause, next, slider, label, keys)
     STAMP              the list of files written; mkdocs refuses to build without it
 
 Every picture is drawn from a trace recorded here by the reference, or from numbers a lesson's
@@ -24,8 +26,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+for path in (ROOT, Path(__file__).resolve().parent):  # the repository, and stepper.py beside this file
+    if str(path) not in sys.path:
+        sys.path.insert(0, str(path))
 
 import matplotlib  # noqa: E402
 
@@ -57,7 +60,7 @@ def save(fig: Figure, path: Path, dpi: int = 110) -> Path:
 @functools.cache
 def lesson_code(number: int):
     """Each lesson's code.py, loaded once: its printed output and the plots share its measurements."""
-    return lessons.load_code(number)
+    return ploc.lessons.load_code(number)
 
 
 def lesson_outputs(out: Path) -> list[Path]:
@@ -83,7 +86,7 @@ def checker_reports(out: Path) -> list[Path]:
     for lesson in ploc.lessons.LESSONS:
         if lesson.exercise is None:
             continue
-        (wrong,) = sorted((ploc.lessons.ROOT / "solutions" / "wrong").glob(f"{lesson.number:02d}_*.py"))
+        wrong = sorted((ploc.lessons.ROOT / "solutions" / "wrong").glob(f"{lesson.number:02d}_*.py"))[0]  # the first, which the page quotes
         report = check(lesson.number, wrong.relative_to(ROOT)).report()
         path = out / "lessons" / f"check-{lesson.number:02d}-wrong.txt"
         with atomic_path(path) as tmp:
@@ -96,31 +99,67 @@ def checker_reports(out: Path) -> list[Path]:
 # Views of real traces (the viz package), and the animations
 
 def trace_views(out: Path) -> list[Path]:
+    """Stills of single steps (figures/*.png) and the steppers (steppers/NAME*, docs/tools/stepper.py),
+    all from traces recorded here; and the two GIFs `ploc animate` writes, for pages that still
+    embed them."""
     from ploc.viz.animate import animate
-    from ploc.viz.steps import Step
-    from ploc.viz.views import save_step
+    from ploc.viz.steps import Step, describe, steps
+
+    import stepper
 
     fig_dir = out / "figures"
     teaching = traced("builtin:teaching", radius=3)
     teaching_adaptive = traced("builtin:teaching", radius=3, leaves="adaptive")
     written = []
     for name, trace, step, views, options in (
-        ("morton-teaching", teaching, Step("sort", None), ("morton",), {}),
-        ("search-teaching", teaching, Step("search", 0), ("search",), {"cluster": 21}),
-        ("neighbours-teaching", teaching, Step("search", 0), ("neighbours",), {}),
-        ("merges-teaching", teaching, Step("merge", 0), ("merges",), {}),
+        ("morton-teaching", teaching, Step("morton_codes", None), ("zorder", "codes"), {}),
+        ("search-teaching", teaching, Step("nearest_neighbours", 0), ("scene", "candidates", "window"),
+         {"cluster": 21}),
+        ("window-teaching", teaching, Step("nearest_neighbours", 0), ("window",), {"cluster": 21}),
+        ("neighbours-teaching", teaching, Step("nearest_neighbours", 0), ("arrows",), {}),
+        ("merges-teaching", teaching, Step("mutual_merges", 0), ("merges",), {}),
         ("compaction-teaching", teaching, Step("compaction", 0), ("compaction",), {}),
-        ("collapse-teaching", teaching_adaptive, Step("collapse", None), ("scene", "collapse"), {}),
+        ("tree-teaching", teaching, Step("mutual_merges", 4), ("scene", "tree"), {}),
+        ("collapse-teaching", teaching_adaptive, Step("collapse", None), ("scene", "costs"), {}),
+        ("collapse-tree-teaching", teaching_adaptive, Step("collapse", None), ("collapse",), {}),
     ):
-        path = fig_dir / f"{name}.png"
-        save_step(trace, step, path, views=views, dpi=90, **options)
-        written.append(path)
+        written.append(stepper.save_picture(fig_dir / f"{name}.png", trace, step, views, **options))
+
+    def label(trace, step, extra: str = "") -> str:
+        return f"{step} · {describe(trace, step)}{extra}"
+
+    # The whole build, step by step: the scene, the step's own view, and the array strip.
+    frames = [stepper.Frame(teaching_adaptive, s, label(teaching_adaptive, s)) for s in steps(teaching_adaptive)]
+    written += stepper.write(out, "ploc-teaching", frames, caption="PLOC on builtin:teaching (r = 3), every step")
+    # The window of every slot of iteration 0 in turn: the bracket clipped at both ends, the arcs.
+    it0 = teaching.iteration(0)
+    c0 = len(it0["nn"])
+    slots = sorted({*range(4), *range(6, c0 - 4, 3), *range(c0 - 4, c0)})  # both clipped ends, and a sweep between
+    frames = [stepper.Frame(teaching, Step("nearest_neighbours", 0),
+                            f"iteration 0, slot {i}: window {max(0, i - 3)}..{min(len(it0['nn']) - 1, i + 3)}, "
+                            f"nearest neighbour {int(it0['nn'][i])}"
+                            + (" (mutual: they merge)" if it0["nn"][it0["nn"][i]] == i else ""),
+                            ("scene", "window"), {"cluster": i}) for i in slots]
+    written += stepper.write(out, "window-teaching", frames, fps=2,
+                             caption="The window of one slot after another, iteration 0")
+    # The tree growing, one iteration of merges at a time.
+    tree_steps = [Step("sort", None)] + [Step("mutual_merges", k) for k in range(teaching.iterations)]
+    frames = [stepper.Frame(teaching, s, label(teaching, s), ("scene", "tree")) for s in tree_steps]
+    written += stepper.write(out, "tree-teaching", frames, fps=1, caption="The tree PLOC grows, iteration by iteration")
+    # Twelve copies of one triangle under each tie rule: every copy is a slot of the strip.
+    for ties in ("paper", "robust"):
+        copies = traced("builtin:copies:n=12", radius=2, ties=ties)
+        shown = [s for s in steps(copies) if s.name == "nearest_neighbours"]  # the strip shows the pairs to merge
+        frames = [stepper.Frame(copies, s, f"ties {ties}, " + label(copies, s), ("window", "tree")) for s in shown]
+        written += stepper.write(out, f"ties-{ties}", frames, fps=1.5,
+                                 caption=f"12 copies of one triangle, r = 2, ties {ties}")
+
     path = fig_dir / "ploc-teaching.gif"
     animate(teaching, path, views=("scene", "step"), fps=1.5, max_frames=40, dpi=72)
     written.append(path)
     path = fig_dir / "ties-copies.gif"
-    animate(traced("builtin:copies:n=12", radius=2, ties="paper"), path, views=("neighbours",), fps=2,
-            max_frames=18, dpi=60)
+    animate(traced("builtin:copies:n=12", radius=2, ties="paper"), path, views=("window",), fps=2,
+            max_frames=18, dpi=72)
     written.append(path)
     return written
 
@@ -252,14 +291,13 @@ def divergence(out: Path) -> Path:
     good = build(load_scene(spec), config, impl="sequential", record=True).trace
     bad = code.buggy_trace(spec, config)
     d = compare_traces(good, bad)
-    fig = Figure(figsize=(10, 4.6))
-    axs = fig.subplots(1, 2)
+    fig = Figure(figsize=(10, 5.2), layout="constrained")
+    axs = fig.subplots(2, 1)
     for ax, trace, label in ((axs[0], good, "reference"), (axs[1], bad, "planted bug")):
-        draw(ax, trace, "search", Step("search", d.iteration), cluster=d.index)
-        ax.set_title(f"{label}: cluster {d.index} picks {int(trace.iteration(d.iteration)['nn'][d.index])}",
+        draw(ax, trace, "window", Step("nearest_neighbours", d.iteration), cluster=d.index)
+        ax.set_title(f"{label}: slot {d.index} picks {int(trace.iteration(d.iteration)['nn'][d.index])}",
                      fontsize=9)
     fig.suptitle(str(d), fontsize=9)
-    fig.tight_layout()
     return save(fig, out / "figures" / "divergence.png")
 
 

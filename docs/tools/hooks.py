@@ -38,7 +38,10 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-DIRECTIVE = re.compile(r"^<!-- ploc:(?P<name>[a-z]+)(?P<args>(?: +\S+)*) -->$", re.MULTILINE)
+DIRECTIVE = re.compile(r"^(?P<indent>[ \t]*)<!-- ploc:(?P<name>[a-z]+)(?P<args>(?: +\S+)*) -->$", re.MULTILINE)
+# A lesson page read on its own (lessons/NN/lesson.md in an editor or on a forge) says how to read
+# it; the site, where everything is filled in, drops that note.
+STANDALONE = re.compile(r"^<!-- standalone -->\n.*?^<!-- /standalone -->\n", re.MULTILINE | re.DOTALL)
 LANGUAGES = {".py": "python", ".h": "cpp", ".hpp": "cpp", ".cpp": "cpp", ".cc": "cpp", ".cu": "cuda",
              ".cuh": "cuda", ".comp": "glsl", ".glsl": "glsl", ".rs": "rust", ".toml": "toml", ".mk": "makefile"}
 GENERATED_STAMP = Path("generated") / "STAMP"
@@ -58,8 +61,27 @@ def on_files(files, config, **kwargs):
         if not lesson.page.is_file():
             raise PluginError(f"lesson {lesson.number} has no page: {lesson.page} is missing")
         files.append(File.generated(config, f"lessons/{lesson.folder.name}.md", abs_src_path=str(lesson.page)))
+    lesson_figures(files, config)
     adopt_pages(files, config)
     return files
+
+
+def lesson_figures(files, config) -> None:
+    """Figures a lesson's code draws itself (a `figures(folder)` function in its code.py, e.g. lesson
+    9's ray-traced heatmaps), made at build time into generated/lessons/ of the site."""
+    import tempfile
+
+    from ploc import lessons
+
+    folder = Path(tempfile.mkdtemp(prefix="ploc-lesson-figures-"))
+    for lesson in lessons.LESSONS:
+        code = lessons.load_code(lesson.number)
+        if not hasattr(code, "figures"):
+            continue
+        for path in code.figures(folder):
+            uri = f"generated/lessons/{path.name}"
+            files.remove(files.get_file_from_path(uri)) if files.get_file_from_path(uri) else None
+            files.append(File.generated(config, uri, abs_src_path=str(path)))
 
 
 def adopt_pages(files, config) -> None:
@@ -87,15 +109,17 @@ def nav_pages(nav):
 
 def on_page_markdown(markdown: str, page, config, files, **kwargs) -> str:
     def replace(match: re.Match) -> str:
-        name, args = match["name"], match["args"].split()
+        name, args, indent = match["name"], match["args"].split(), match["indent"]
         try:
-            return DIRECTIVES[name](*args)
+            text = DIRECTIVES[name](*args)
+            # Indented (inside an admonition or a collapsed "solution" block): indent every line.
+            return "\n".join(indent + line if line else line for line in text.split("\n"))
         except KeyError:
             raise PluginError(f"{page.file.src_uri}: unknown directive ploc:{name}") from None
         except (OSError, LookupError, SyntaxError, TypeError, ValueError) as e:
             raise PluginError(f"{page.file.src_uri}: {match[0]}: {e}") from None
 
-    return DIRECTIVE.sub(replace, markdown)
+    return DIRECTIVE.sub(replace, STANDALONE.sub("", markdown))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,15 +1,22 @@
 # PLOC on CCCL: one source, two backends.
 #   ploc_native  the pipeline compiled by the host compiler with Thrust's OpenMP device system
-#   ploc_cuda    the same pipeline compiled by nvcc for sm_80, sm_90 and PTX (PLOC_CUDA=ON)
-# and for each a nanobind module (_ploc_native, _ploc_cuda) that gpu/cuda/native.py loads, and a
-# C++ example that uses the API without Python. gpu/cuda/build.mk drives this from `make test`.
+#   ploc_cuda    the same pipeline compiled by nvcc for PLOC_CUDA_ARCHS (PLOC_CUDA=ON)
+# and for each a C++ example that uses the API without Python and, where Python's headers and
+# nanobind are found, a nanobind module (_ploc_native, _ploc_cuda) that gpu/cuda/native.py loads.
+# gpu/cuda/build.mk drives this from `make test`; a machine without Python builds the libraries
+# and the examples alone.
 cmake_minimum_required(VERSION 3.24)
 project(ploc_cuda LANGUAGES CXX)
 
 option(PLOC_CUDA "also build the CUDA backend (needs nvcc; no GPU needed to compile)" OFF)
+option(PLOC_PYTHON "build the Python modules (needs Python's headers and nanobind; skipped when absent)" ON)
 set(PLOC_CCCL_INCLUDE "" CACHE PATH "CCCL headers (thrust/, cub/, cuda/)")
 set(PLOC_MODULE_DIR "${CMAKE_BINARY_DIR}/modules" CACHE PATH "where the Python extension modules go")
 set(PLOC_MARCH "native" CACHE STRING "-march for the native backend (\"\" for the compiler's default)")
+# The GPUs the CUDA backend carries code for: N is sm_N machine code, N-virtual compute_N PTX
+# (which later GPUs compile when loading). The default covers A100 (80), H100/H200 (90) and
+# later; -DPLOC_CUDA_ARCHS=90 builds sm_90 alone, about half the compile (the device check).
+set(PLOC_CUDA_ARCHS "80;90;90-virtual" CACHE STRING "CUDA architectures: N (sm_N) or N-virtual (compute_N PTX)")
 
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
@@ -20,10 +27,35 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 find_package(OpenMP REQUIRED)
-find_package(Python 3.10 COMPONENTS Interpreter Development.Module REQUIRED)
-execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
-                OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
-find_package(nanobind CONFIG REQUIRED)
+set(PLOC_MODULES OFF)
+if(PLOC_PYTHON)
+  find_package(Python 3.10 COMPONENTS Interpreter Development.Module)
+  if(Python_FOUND)
+    execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir OUTPUT_STRIP_TRAILING_WHITESPACE
+                    OUTPUT_VARIABLE nanobind_ROOT ERROR_QUIET)
+    find_package(nanobind CONFIG QUIET)
+  endif()
+  if(Python_FOUND AND nanobind_FOUND)
+    set(PLOC_MODULES ON)
+  else()
+    message(STATUS "ploc: no Python headers or no nanobind: building the C++ libraries and examples only")
+  endif()
+endif()
+
+# No symbol of a backend leaves its module: each Python module exports PyInit_ alone (the
+# static libraries' own symbols are hidden and not re-exported), so _ploc_native and _ploc_cuda,
+# whose ploc::Context and friends differ in layout, never offer one another a definition.
+# (system.h also gives each backend its own inline namespace, for programs that link both.)
+set(CMAKE_CXX_VISIBILITY_PRESET hidden)
+set(CMAKE_CUDA_VISIBILITY_PRESET hidden)
+set(CMAKE_VISIBILITY_INLINES_HIDDEN ON)
+function(ploc_module name library)
+  nanobind_add_module(${name} NB_STATIC src/module.cpp)
+  target_compile_definitions(${name} PRIVATE PLOC_MODULE=${name})
+  target_link_libraries(${name} PRIVATE ${library})
+  target_link_options(${name} PRIVATE "LINKER:--exclude-libs,ALL")
+  set_target_properties(${name} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${PLOC_MODULE_DIR}")
+endfunction()
 
 # Bit exactness: float32 exactly as written, no FMA contraction, no fast math (design section 3).
 set(PLOC_EXACT_CXX -O3 -ffp-contract=off -fno-fast-math -fno-finite-math-only -Wall -Wextra)
@@ -39,10 +71,9 @@ target_compile_definitions(ploc_native PUBLIC THRUST_DEVICE_SYSTEM=THRUST_DEVICE
 target_compile_options(ploc_native PRIVATE ${PLOC_EXACT_CXX})
 target_link_libraries(ploc_native PUBLIC OpenMP::OpenMP_CXX)
 
-nanobind_add_module(_ploc_native NB_STATIC src/module.cpp)
-target_compile_definitions(_ploc_native PRIVATE PLOC_MODULE=_ploc_native)
-target_link_libraries(_ploc_native PRIVATE ploc_native)
-set_target_properties(_ploc_native PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${PLOC_MODULE_DIR}")
+if(PLOC_MODULES)
+  ploc_module(_ploc_native ploc_native)
+endif()
 
 add_executable(ploc_example examples/build_bvh.cpp)
 target_link_libraries(ploc_example PRIVATE ploc_native)
@@ -65,9 +96,22 @@ if(PLOC_CUDA)
   find_package(Threads REQUIRED)
   add_library(ploc_cuda STATIC src/build_cuda.cu)
   target_include_directories(ploc_cuda PUBLIC include)
+  # Its users (g++-compiled) open the namespace nvcc compiled it in, ploc::cuda (system.h).
+  target_compile_definitions(ploc_cuda PUBLIC PLOC_BACKEND_CUDA=1)
   target_include_directories(ploc_cuda SYSTEM PUBLIC "${PLOC_CCCL_INCLUDE}")
-  # sm_80 (A100) and sm_90 (H100) machine code, plus compute_90 PTX for later GPUs.
-  set_target_properties(ploc_cuda PROPERTIES CUDA_ARCHITECTURES "80-real;90-real;90-virtual"
+  # PLOC_CUDA_ARCHS in CMake's spelling: a bare N becomes N-real (machine code only).
+  set(PLOC_CUDA_ARCHITECTURES "")
+  foreach(arch IN LISTS PLOC_CUDA_ARCHS)
+    if(arch MATCHES "^[0-9]+[af]?$")
+      list(APPEND PLOC_CUDA_ARCHITECTURES "${arch}-real")
+    elseif(arch MATCHES "^[0-9]+[af]?-(real|virtual)$")
+      list(APPEND PLOC_CUDA_ARCHITECTURES "${arch}")
+    else()
+      message(FATAL_ERROR "PLOC_CUDA_ARCHS: '${arch}' is not N or N-virtual (e.g. 80;90;90-virtual)")
+    endif()
+  endforeach()
+  message(STATUS "ploc: CUDA architectures ${PLOC_CUDA_ARCHITECTURES}")
+  set_target_properties(ploc_cuda PROPERTIES CUDA_ARCHITECTURES "${PLOC_CUDA_ARCHITECTURES}"
                                              CUDA_STANDARD 17 CUDA_RUNTIME_LIBRARY Static)
   # IEEE float32 on the device: no FMA contraction, IEEE division and square root, denormals kept.
   target_compile_options(ploc_cuda PRIVATE
@@ -76,10 +120,9 @@ if(PLOC_CUDA)
   target_include_directories(ploc_cuda SYSTEM PUBLIC "${PLOC_CUDA_ROOT}/include")
   target_link_libraries(ploc_cuda PUBLIC "${PLOC_CUDART_STATIC}" Threads::Threads ${CMAKE_DL_LIBS} rt)
 
-  nanobind_add_module(_ploc_cuda NB_STATIC src/module.cpp)
-  target_compile_definitions(_ploc_cuda PRIVATE PLOC_MODULE=_ploc_cuda)
-  target_link_libraries(_ploc_cuda PRIVATE ploc_cuda)
-  set_target_properties(_ploc_cuda PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${PLOC_MODULE_DIR}")
+  if(PLOC_MODULES)
+    ploc_module(_ploc_cuda ploc_cuda)
+  endif()
 
   add_executable(ploc_example_cuda examples/build_bvh.cpp)
   target_link_libraries(ploc_example_cuda PRIVATE ploc_cuda)

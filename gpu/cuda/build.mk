@@ -2,12 +2,13 @@
 #
 # One CMake build folder, build/ploc-cuda (gitignored), holds both backends:
 #   _ploc_native  the pipeline on Thrust's OpenMP system (g++), what the shared tests run here
-#   _ploc_cuda    the same pipeline compiled by nvcc for sm_80, sm_90 and PTX: CI has no GPU, so
+#   _ploc_cuda    the same pipeline compiled by nvcc (sm_80, sm_90, PTX by default): CI has no GPU, so
 #                 this is the compile (and link) check; on a GPU machine the module runs.
 # The toolkit comes from PyPI (the `cuda` extra: nvidia-cuda-nvcc, -runtime, -crt, -cccl,
 # nvidia-nvvm), so the targets depend on the venv ($(STAMP)). The stamp depends on every source,
 # so `make test` rebuilds only when one changes (and ninja then rebuilds only what it touches).
-# PLOC_CUDA_BUILD_GPU=0 skips the nvcc part (e.g. a machine without the cuda extra).
+# PLOC_CUDA_BUILD_GPU=0 skips the nvcc part (e.g. a machine without the cuda extra);
+# PLOC_CUDA_ARCHS=90 compiles for sm_90 alone (CMakeLists.txt; the default is 80;90;90-virtual).
 
 PLOC_CUDA_BUILD := build/ploc-cuda
 PLOC_CUDA_BUILD_GPU ?= 1
@@ -23,7 +24,7 @@ $(PLOC_CUDA_BUILD)/.built: $(STAMP) $(PLOC_CUDA_SOURCES)
 	cuda_flags=; \
 	if [ "$(PLOC_CUDA_BUILD_GPU)" = 1 ]; then \
 		test -x $$cu/bin/nvcc || { echo "gpu/cuda: nvcc not found in $$cu/bin (pip install -e '.[cuda]')"; exit 1; }; \
-		cuda_flags="-DPLOC_CUDA=ON -DCMAKE_CUDA_COMPILER=$$cu/bin/nvcc"; \
+		cuda_flags="-DPLOC_CUDA=ON -DCMAKE_CUDA_COMPILER=$$cu/bin/nvcc $(if $(PLOC_CUDA_ARCHS),-DPLOC_CUDA_ARCHS=$(PLOC_CUDA_ARCHS))"; \
 	fi; \
 	echo "gpu/cuda: configuring $(PLOC_CUDA_BUILD) (CUDA backend: $(PLOC_CUDA_BUILD_GPU))"; \
 	mkdir -p $(PLOC_CUDA_BUILD); \

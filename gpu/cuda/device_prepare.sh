@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Stage what gpu/cuda/device_check.sh needs on a GPU machine that reaches no network and has no
 # ../shared: run HERE (the development machine) before the device call, then carry build/device.
-#   build/device/scenes/   teapot, bunny, dragon_res2 (.npy) from the shared scenes
-#   build/device/builtin/  pyvista's bundled meshes behind builtin:airplane/ant/nut (the GPU
-#                          machine has no pyvista; gpu/cuda/device_plugin.py serves these)
-#   build/device/wheels/   trimesh (builtin:room uses it), pure Python
-# About 11 MB, well inside the 64 MiB a device call may carry.
+#   build/device/scenes/   teapot, bunny, dragon_res2 (.npy) from the shared scenes: the smoke
+#                          run, the sanitizers, the CUDA tests (PLOC_SHARED_SCENES) and the benchmark
+#   build/device/builtin/  every built-in scene at its default size, as .npy (the GPU machine has
+#                          neither pyvista nor trimesh, which make airplane, ant, nut and room)
+#   build/device/wheels/   Python wheels for what the device image may lack (none needed today:
+#                          numpy, pytest, pytest-xdist, nanobind, cmake and ninja are in it;
+#                          PLOC_DEVICE_WHEELS="name==version ..." adds some)
+# About 10 MiB, well inside the 64 MiB a device call may carry (8 paths at most: this is one).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
@@ -15,10 +18,17 @@ scenes=$($PY -c "from ploc.reference.tools.scenes import shared_scenes_dir; prin
 for s in teapot bunny dragon_res2; do cp "$scenes/$s.npy" build/device/scenes/; done
 $PY - <<'PY'
 import numpy as np
-from ploc.reference.tools.scenes import builtin
-for loader in ("load_airplane", "load_ant", "load_nut"):
-    np.save(f"build/device/builtin/{loader}.npy", builtin._pyvista_mesh(loader))
+from ploc.reference import load_scene
+from ploc.reference.tools.scenes.builtin import builtin_names
+
+for name in builtin_names():
+    scene = load_scene(f"builtin:{name}")
+    np.save(f"build/device/builtin/{name}.npy", np.ascontiguousarray(scene.primitives))
+    print(f"builtin:{name}: {len(scene)} {scene.kind}")
 PY
-version=$($PY -c "import trimesh; print(trimesh.__version__)")
-$PY -m pip download -q --no-deps --only-binary=:all: -d build/device/wheels "trimesh==$version"
+for wheel in ${PLOC_DEVICE_WHEELS:-}; do
+  $PY -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
+    --platform manylinux_2_28_x86_64 --platform manylinux_2_17_x86_64 --platform manylinux2014_x86_64 \
+    -d build/device/wheels "$wheel"
+done
 du -sh build/device

@@ -3,9 +3,10 @@
 The C++ pipeline (gpu/cuda/src, include/ploc) is compiled into two nanobind modules by
 `make test` (gpu/cuda/build.mk): `_ploc_native` (Thrust on OpenMP, any CPU) and `_ploc_cuda`
 (nvcc, needs an NVIDIA GPU at run time). This wrapper
-- rejects bad input before any kernel runs, with the reference's messages
-  (`reference.scenes.check_primitives`, `Config`'s own validation), and config fields the C++
-  build does not implement with a ConfigError that names them;
+- rejects bad input before any kernel runs, with the spec's messages (`spec.scene.Scene`,
+  `Config`'s own validation), and hands the C++ build one `ploc::Config` converted field by
+  field from the Python one (`cxx_config`: a field only one side has fails by name) and one
+  `ploc::Policy` of speed-only knobs;
 - returns `reference.result.BuildOutput`, and in debug mode (`record` given) fills the
   `TraceRecorder` exactly as reference/sequential.py does, from the arrays the C++ build kept;
   the fast mode records nothing and pays nothing for recording;
@@ -27,14 +28,12 @@ from ploc.reference.spec.config import Config
 from ploc.reference.spec.errors import ConfigError
 from ploc.reference.spec.morton import MortonFrame
 from ploc.reference.spec.result import BuildOutput, binary_bvh
+from ploc.reference.spec.scene import Scene
 from ploc.reference.spec.trace import COLLAPSE_FIELDS
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 # Where gpu/cuda/build.mk puts the modules; PLOC_CUDA_MODULES overrides it.
 MODULE_DIR = Path(os.environ.get("PLOC_CUDA_MODULES", REPO_ROOT / "build" / "ploc-cuda" / "modules"))
-# The Config fields the C++ build implements; any other field must keep its default.
-SUPPORTED_FIELDS = ("radius", "ties", "leaves", "morton_bits", "c_t", "c_i", "radius_schedule", "morton_extended",
-                    "morton_axes")
 
 _modules: dict[str, object] = {}
 
@@ -96,56 +95,43 @@ def cuda_module():
     return _load("_ploc_cuda")
 
 
-def check_config(config: Config, execution: str) -> None:
-    """ConfigError naming every Config field this build does not implement that is not at its default."""
-    unsupported = []
-    for f in dataclasses.fields(config):
-        if f.name in SUPPORTED_FIELDS:
-            continue
-        default = f.default if f.default is not dataclasses.MISSING else (
-            f.default_factory() if f.default_factory is not dataclasses.MISSING else dataclasses.MISSING)
-        if default is dataclasses.MISSING or getattr(config, f.name) != default:
-            unsupported.append(f"{f.name}={getattr(config, f.name)!r}")
-    if unsupported:
-        raise ConfigError(f"the {execution} execution does not implement {', '.join(unsupported)} "
-                          f"(it supports {', '.join(SUPPORTED_FIELDS)}); use the sequential or vectorized execution")
+def cxx_config(module, config: Config):
+    """The C++ `ploc::Config` (bound as `module.Config`) of a Python Config, field by field.
+
+    The C++ class has the dataclass's fields under the same names, with Python's spellings of
+    every value ("robust", "adaptive", "grow", "nonflat"; config.h parses them), so each field is
+    copied as it is. A field only one side has fails here, by name, until both sides have it."""
+    names = [f.name for f in dataclasses.fields(config)]
+    cxx_names = list(module.Config.FIELDS)
+    if sorted(names) != sorted(cxx_names):
+        raise TypeError(f"ploc::Config ({module.backend} backend) and ploc.reference.spec.config.Config differ: "
+                        f"only in Python: {sorted(set(names) - set(cxx_names))}, "
+                        f"only in C++: {sorted(set(cxx_names) - set(names))}")
+    out = module.Config()
+    for name in names:
+        setattr(out, name, getattr(config, name))
+    return out
 
 
-def grow_warmup(config: Config) -> int:
-    """The C++ encoding of `radius_schedule`: 0 "fixed", else the warm-up iterations of "grow"."""
-    schedule = getattr(config, "radius_schedule", "fixed")
-    if schedule == "fixed":
-        return 0
-    if schedule == "grow":
-        from ploc.reference.spec.config import GROW_WARMUP
-
-        return GROW_WARMUP
-    raise ConfigError(f"radius_schedule {schedule!r} is not implemented by the C++ build")
-
-
-def max_leaf_size(config: Config) -> int:
-    """The C++ encoding of `leaves`: 1 binary, 0 adaptive, k >= 2 a fixed cap."""
-    return 0 if config.leaves == "adaptive" else int(config.leaves)
+def cxx_policy(module, **knobs):
+    """The C++ `ploc::Policy` (speed only) with the given knobs (config.h documents each)."""
+    policy = module.Policy()
+    for name, value in knobs.items():
+        setattr(policy, name, value)
+    return policy
 
 
 def _as_boxes(primitives) -> np.ndarray:
-    from ploc.reference.tools.build import primitive_boxes
-    from ploc.reference.tools.scenes import check_primitives
-
-    return np.ascontiguousarray(primitive_boxes(check_primitives(primitives, "input array")))
+    """(N, 2, 3) float32 boxes of validated primitives, with the spec's messages for bad input."""
+    return np.ascontiguousarray(Scene("input array", primitives).boxes)
 
 
-def _run(module, execution: str, boxes, config: Config, record, progress, search_tile: int = 256,
-         window_search: bool = True, memory_limit: int = 0) -> BuildOutput:
+def _run(module, boxes, config: Config, record, progress, **knobs) -> BuildOutput:
     if not isinstance(config, Config):
         raise ConfigError(f"config must be a ploc.reference.spec.config.Config, got {type(config).__name__}")
-    check_config(config, execution)
     boxes = _as_boxes(boxes)
-    out = module.build(boxes, config.radius, config.ties, max_leaf_size(config), config.morton_bits,
-                       float(config.c_t), float(config.c_i), record=record is not None, progress=progress,
-                       search_tile=search_tile, window_search=window_search, memory_limit=memory_limit,
-                       grow_warmup=grow_warmup(config), morton_extended=bool(config.morton_extended),
-                       morton_axes=str(config.morton_axes))
+    out = module.build(boxes, cxx_config(module, config), cxx_policy(module, **knobs), record=record is not None,
+                       progress=progress)
     binary = binary_bvh(out["binary_lo"], out["binary_hi"], out["binary_left"], out["binary_right"], out["order"])
     if config.collapses:
         bvh = Bvh(lo=out["lo"], hi=out["hi"], left=out["left"], right=out["right"], first=out["first"],
@@ -175,19 +161,23 @@ def _fill_trace(record, out: dict, binary: Bvh, config: Config) -> None:
 
 
 def build_native(boxes, config: Config, record=None, progress=None, *, search_tile: int = 256,
-                 window_search: bool = True, memory_limit: int = 0) -> BuildOutput:
+                 window_search: bool = True, memory_limit: int = 0, sync_check: bool = False) -> BuildOutput:
     """The registered `native` execution: (N, 2, 3) boxes (or (N, 3, 3) triangles) -> BuildOutput.
 
     `search_tile` and `window_search` are the C++ Policy (speed only: no value changes a bit of
     the result, which the tests check); `memory_limit` (bytes, 0 = none) makes allocations past it
-    fail as an exhausted device would (MemoryError), for testing that path."""
-    return _run(native_module(), "native", boxes, config, record, progress, search_tile, window_search, memory_limit)
+    fail as an exhausted device would (MemoryError), for testing that path; `sync_check` waits
+    for and checks every device pass (CUDA's debug mode, also PLOC_CUDA_SYNC_CHECK=1; config.h).
+    extra["timings_ms"] holds each step's milliseconds, keyed by ploc.reference.spec.steps."""
+    return _run(native_module(), boxes, config, record, progress, search_tile=search_tile,
+                window_search=window_search, memory_limit_bytes=memory_limit, sync_check=sync_check)
 
 
 def build_cuda(boxes, config: Config, record=None, progress=None, *, search_tile: int = 256,
-               window_search: bool = True, memory_limit: int = 0) -> BuildOutput:
+               window_search: bool = True, memory_limit: int = 0, sync_check: bool = False) -> BuildOutput:
     """The registered `cuda` execution (needs an NVIDIA GPU); same contract as build_native."""
-    return _run(cuda_module(), "cuda", boxes, config, record, progress, search_tile, window_search, memory_limit)
+    return _run(cuda_module(), boxes, config, record, progress, search_tile=search_tile,
+                window_search=window_search, memory_limit_bytes=memory_limit, sync_check=sync_check)
 
 
 def trace_rays(bvh: Bvh, triangles, origins, directions, t_max: float = float("inf"), backend: str = "native") -> dict:

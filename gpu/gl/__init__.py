@@ -4,11 +4,12 @@ It runs on any OpenGL 4.3 driver (Mesa llvmpipe on a machine without a GPU, the 
 where there is one) and returns the reference's tree bit for bit. Modules:
 
     context.py   the headless context (EGL by default, X11 when asked) and why it may be missing
-    programs.py  loading, #include and compiling the shaders in shaders/, one per step
+    programs.py  loading, #include and compiling the shaders in shaders/, named by their step
+    uniforms.py  the Config as GLSL uniforms named as its fields (one function)
     device.py    buffers, dispatches and read backs on one context
     scan.py      the generic three-level exclusive prefix scan
     sort.py      the stable LSD radix sort of (Morton code, primitive index)
-    build.py     the pipeline: boxes and centroids, Morton codes, sort, iterations, collapse
+    build.py     the pipeline: boxes, morton_codes, sort, the iterations, collapse
     collapse.py  subtree collapsing, batch by batch
     timing.py    per-stage times (benchmarks only)
     bench.py     the per-stage benchmark (python -m ploc.gpu.gl.bench)

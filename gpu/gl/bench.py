@@ -5,9 +5,11 @@
 
 Untimed builds give the totals (best of --repeat, shaders already compiled, GL and numpy runs
 interleaved); --repeat more builds with a finish() after every stage give the per-stage split
-(each stage's best), so the slow step is visible. For iterations.py's READBACK_EVERY (how often
-the host reads the cluster count) it measures what the choice trades, one count read against
-one empty iteration, and times whole builds for several values. Prints the driver, so numbers
+(each stage's best), so the slow step is visible. Stages are named as every execution names them
+(ploc.reference.spec.steps: "nearest_neighbours", "mutual_merges+compaction", ..., "total"). For
+iterations.py's READBACK_EVERY (how often the host reads the cluster count) it measures what the
+choice trades, one count read against one empty iteration, and times whole builds for several
+values. Prints the driver, so numbers
 from different machines are never compared by accident.
 """
 
@@ -20,6 +22,7 @@ from pathlib import Path
 
 from ploc.reference import Config, load_scene
 from ploc.reference.tools.build import primitive_boxes
+from ploc.reference.spec.steps import TOTAL
 from ploc.reference.spec.vectorized import build_vectorized
 
 from ploc.gpu.gl import iterations
@@ -96,7 +99,7 @@ def measure(scene_spec: str, config: Config, repeat: int) -> dict:
     readback = best_times(repeat, {every: with_readback(every) for every in (1, 4, 8, 16, 64)})
     driver = {**describe(ctx), "denormals_preserved": denormals_preserved(ctx)}
     return {"scene": scene_spec, "primitives": len(boxes), "iterations": out.iterations, "config": config.to_json(),
-            "driver": driver, "totals_s": totals, "timed_total_s": sum(stages.values()), "stages_s": stages,
+            "driver": driver, "totals_s": totals, "timed_total_s": stages[TOTAL], "stages_s": stages,
             "stage_calls": calls, "readback_every_s": readback, "readback_default": default,
             "loop_costs_s": loop_costs(ctx)}
 
@@ -127,9 +130,12 @@ def markdown(r: dict) -> str:
              f"{r['driver']['version']}", "",
              "| stage | ms | times entered | share |", "|---|---:|---:|---:|"]
     total = r["timed_total_s"]
-    for stage, seconds in r["stages_s"].items():
+    steps = {stage: seconds for stage, seconds in r["stages_s"].items() if stage != TOTAL}
+    for stage, seconds in steps.items():
         lines.append(f"| {stage} | {seconds * 1e3:.1f} | {r['stage_calls'][stage]} | {seconds / total:.0%} |")
-    lines.append(f"| **sum of stages** (each stage's best; a finish() after each) | {total * 1e3:.1f} | | |")
+    between = total - sum(steps.values())
+    lines.append(f"| (read backs between the steps) | {between * 1e3:.1f} | | {between / total:.0%} |")
+    lines.append(f"| **{TOTAL}** (each stage's best; a finish() after each) | {total * 1e3:.1f} | | |")
     lines += ["", "| build (untimed, best of repeats) | ms |", "|---|---:|"]
     for impl, seconds in r["totals_s"].items():
         lines.append(f"| {impl} | {seconds * 1e3:.1f} |")

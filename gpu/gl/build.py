@@ -1,32 +1,36 @@
 """The GL execution of PLOC (Meister and Bittner, TVCG 2018): the registry's `gl` build function.
 
-The pipeline of reference/sequential.py, one compute shader per step (shaders/), all float32
-arithmetic `precise` and in the reference's order, so the tree is the reference's bit for bit:
+The pipeline of reference/sequential.py, each step's shaders named by the step
+(ploc.reference.spec.steps; shaders/), all float32 arithmetic `precise` and in the reference's
+order, so the tree is the reference's bit for bit. Per step (its timer key, then its shaders):
 
- 1. boxes and centroids   frame_exponent, centroids (normalised frame, centroid and scene bounds)
- 2. Morton codes          morton (the per-axis scales 2^k / extent come from the host, see below)
- 3. sort                  radix_histogram, scan, radix_scatter (sort.py); leaf_clusters
- 4. iterations            nearest_neighbour, merge_flags, merge_scan, compaction (iterations.py)
- 5. collapse              collapse_* (collapse.py), when leaves != 1
+ 1. boxes               boxes_frame_exponent, boxes_centroids (frame, centroid and scene bounds)
+ 2. morton_codes        morton_codes (the layout and the scales 2^k / extent from the host, below)
+ 3. sort                radix_histogram, scan_*, radix_scatter (sort.py); sort_leaf_clusters
+ 4. nearest_neighbours  nearest_neighbours                              (iterations.py)
+    mutual_merges       mutual_merges, mutual_merges_scan
+    mutual_merges+compaction   compaction (the merges' new nodes and the next array, one pass)
+ 5. collapse            collapse_*, scan_* (collapse.py), when leaves != 1
 
 Every Config option of the specification is mirrored: both tie rules, every leaf mode, 30- and
-63-bit codes, radius_schedule, morton_axes and morton_extended; a Config field added later is
-refused with a ConfigError naming it unless it keeps its default.
+63-bit codes, radius_schedule, morton_axes and morton_extended. The Config reaches the shaders
+through uniforms.config_uniforms (uniforms named as its fields); which Config an execution
+accepts is the registry's answer (reference/tools/executions.py), checked before a build.
 
 Where it differs from the reference, and why: the one division of PLOC, the Morton scale
 2^k / extent (and the size scale of extended codes), is done on the host with numpy float32
-(ploc.reference.spec.morton.make_frame), because GLSL division is not correctly rounded; that costs one
-read back of 120 bytes (the frame exponent, the centroid bounds and the scene box) before the
-codes. Denormals: the frame, distance and cost formulas produce subnormal floats for tiny
-coordinates (a coordinate 2^-130 of the scene's largest one, or SA products of very thin boxes);
-GL allows drivers to flush them to zero, which would change results. Mesa's llvmpipe keeps them
-(tests/test_gl.py checks tiny-coordinate scenes), and `gpu.gl.device_check` reports whether a
-vendor driver does (context.denormals_preserved).
+(ploc.reference.spec.morton.frame_for, which also chooses the code layout), because GLSL
+division is not correctly rounded; that costs one read back of 120 bytes (the frame exponent,
+the centroid bounds and the scene box) before the codes. Denormals: the frame, distance and
+cost formulas produce subnormal floats for tiny coordinates (a coordinate 2^-130 of the scene's
+largest one, or SA products of very thin boxes); GL allows drivers to flush them to zero, which
+would change results. Mesa's llvmpipe keeps them (tests/test_gl.py checks tiny-coordinate
+scenes), and `gpu.gl.device_check` reports whether a vendor driver does
+(context.denormals_preserved).
 """
 
 from __future__ import annotations
 
-import dataclasses
 import threading
 
 import numpy as np
@@ -36,6 +40,7 @@ from ploc.reference.spec.config import Config
 from ploc.reference.spec.errors import ConfigError, SceneError
 from ploc.reference.spec.geometry import frame_scale
 from ploc.reference.spec.result import BuildOutput, binary_bvh
+from ploc.reference.spec.steps import TOTAL
 
 from ploc.gpu.gl.collapse import collapse_gl
 from ploc.gpu.gl.context import get_context
@@ -44,23 +49,12 @@ from ploc.gpu.gl.iterations import Iterations
 from ploc.gpu.gl.scan import Scan
 from ploc.gpu.gl.sort import TILE, radix_sort
 from ploc.gpu.gl.timing import NO_TIMER, StageTimer
+from ploc.gpu.gl.uniforms import config_uniforms
 
-# Config fields this execution implements; any other field must keep its default (check_config).
-SUPPORTED_FIELDS = ("radius", "ties", "leaves", "morton_bits", "c_t", "c_i", "radius_schedule", "morton_extended",
-                    "morton_axes")
 S_WORDS, S_CENTROID_LO, S_COUNT, S_NEXT_FREE, S_ARGS, S_BOX_LO = 32, 2, 8, 10, 16, 24  # as common.glsl
 
 _devices: dict[int, tuple[object, Device]] = {}  # id(ctx) -> (ctx, its Device); ctx kept so ids are not reused
 _build_lock = threading.Lock()  # one build at a time: a context is current on one thread only
-
-
-def check_config(config: Config) -> None:
-    """Refuse Config fields this execution does not implement, unless they keep their default."""
-    unsupported = [f.name for f in dataclasses.fields(config)
-                   if f.name not in SUPPORTED_FIELDS and getattr(config, f.name) != f.default]
-    if unsupported:
-        raise ConfigError(f"the gl execution does not support {', '.join(unsupported)} (non-default values "
-                          f"given); it implements {', '.join(SUPPORTED_FIELDS)}")
 
 
 def device_for(ctx) -> Device:
@@ -77,27 +71,15 @@ def _from_ordered_bits(u: np.ndarray) -> np.ndarray:
     return raw.astype(np.uint32).view(np.float32)
 
 
-def morton_frame(config: Config, centroid_lo, centroid_hi, box_lo, box_hi):
-    """The frame and bits per axis of sequential.morton_codes, from the GPU's bounds (host side:
-    the quantisation scales are divisions, correctly rounded only in numpy)."""
-    extended = config.morton_extended
-    frame = morton.make_frame(centroid_lo, centroid_hi, config.morton_bits, extended,
-                              box_lo if extended else None, box_hi if extended else None)
-    k = morton.bits_per_axis(config.morton_bits, extended)
-    if config.morton_axes == "nonflat":
-        frame = morton.without_flat_axes(frame, config.morton_bits)
-        k = morton.axis_bits(frame, config.morton_bits) if len(frame.axes) < 3 else k
-    return frame, k, extended
-
-
-def morton_uniforms(config: Config, frame, k: int, extended: bool) -> dict:
-    axes = tuple(frame.axes)
-    size_bits = morton.SIZE_BITS[config.morton_bits] if extended else 0
+def morton_uniforms(frame: morton.MortonFrame) -> dict:
+    """morton_codes.comp's uniforms: the layout morton.frame_for chose, floats as their bits."""
+    axes, k = tuple(frame.axes), frame.bits
+    size_bits = morton.SIZE_BITS[frame.morton_bits] if frame.extended else 0
     as_bits = lambda v: tuple(int(b) for b in np.asarray(v, np.float32).reshape(-1).view(np.uint32))  # noqa: E731
     return dict(axis_count=len(axes), axes=(axes + (0, 0, 0))[:3], cell_bits=k, frame_lo_bits=as_bits(frame.lo),
                 scale_bits=as_bits(frame.scale), size_bits=size_bits,
                 size_scale_bits=as_bits(frame.size_scale)[0],
-                low_bits=3 * k - 6 * size_bits if extended else 0)
+                low_bits=3 * k - 6 * size_bits if frame.extended else 0)
 
 
 def initial_state(n: int) -> np.ndarray:
@@ -112,7 +94,7 @@ def initial_state(n: int) -> np.ndarray:
 
 def build_gl(boxes: np.ndarray, config: Config, record=None, progress=None, *, timer: StageTimer | None = None,
              backend: str | None = None) -> BuildOutput:
-    check_config(config)
+    uniforms = config_uniforms(config)  # first: a Config field GL cannot carry stops the build here
     boxes = np.ascontiguousarray(boxes, dtype=np.float32)
     n = len(boxes)
     if n == 0:
@@ -122,12 +104,17 @@ def build_gl(boxes: np.ndarray, config: Config, record=None, progress=None, *, t
     with _build_lock, ctx:
         device = device_for(ctx)
         try:
-            return _build(device, boxes, config, record, progress, timer)
+            with timer(TOTAL):
+                out = _build(device, boxes, config, uniforms, record, progress, timer)
         finally:
             device.release()
+    if timer.enabled:
+        out.extra["stage_seconds"] = dict(timer.seconds)
+    return out
 
 
-def _build(d: Device, boxes: np.ndarray, config: Config, record, progress, timer: StageTimer) -> BuildOutput:
+def _build(d: Device, boxes: np.ndarray, config: Config, uniforms: dict, record, progress,
+           timer: StageTimer) -> BuildOutput:
     n, m = len(boxes), 2 * len(boxes) - 1
     if groups(m) > d.max_groups:
         raise ConfigError(f"{n} primitives need {groups(m)} workgroups per dispatch, more than this GL driver's "
@@ -135,34 +122,36 @@ def _build(d: Device, boxes: np.ndarray, config: Config, record, progress, timer
     state = d.buffer("state", data=initial_state(n))
     scan = Scan(d, max(m, 256 * groups(n, TILE)), state)
 
-    # Step 1: boxes and centroids; then the one read back before the codes.
-    with timer("boxes and centroids"):
+    # Step 1: boxes and centroids.
+    with timer("boxes"):
         input_boxes = d.buffer("boxes", data=boxes)
         frame_boxes, centroids = d.buffer("frame boxes", 24 * n), d.buffer("centroids", 12 * n)
-        d.run(d.kernel("frame_exponent.comp"), min(groups(6 * n), 64), {0: input_boxes, 1: state}, n_values=6 * n)
-        d.run(d.kernel("centroids.comp"), groups(n), {0: input_boxes, 1: state, 2: frame_boxes, 3: centroids}, n=n)
-        head = d.read(state, np.uint32, S_BOX_LO + 6)
-    exponent = int(head[1].view(np.int32))
-    bounds = [_from_ordered_bits(head[a:a + 3]) for a in (2, 5, S_BOX_LO, S_BOX_LO + 3)]
-    frame, k, extended = morton_frame(config, *bounds)
+        d.run(d.kernel("boxes_frame_exponent.comp"), min(groups(6 * n), 64), {0: input_boxes, 1: state},
+              n_values=6 * n)
+        d.run(d.kernel("boxes_centroids.comp"), groups(n), {0: input_boxes, 1: state, 2: frame_boxes, 3: centroids},
+              n=n)
 
-    # Step 2: Morton codes, as (hi, lo) words.
-    with timer("Morton codes"):
+    # Step 2: Morton codes, as (hi, lo) words, after the one read back of the bounds: the layout
+    # and the scales are chosen on the host, by the specification's own function.
+    with timer("morton_codes"):
+        head = d.read(state, np.uint32, S_BOX_LO + 6)
+        exponent = int(head[1].view(np.int32))
+        bounds = [_from_ordered_bits(head[a:a + 3]) for a in (2, 5, S_BOX_LO, S_BOX_LO + 3)]
+        frame = morton.frame_for(config, *bounds)
         keys_lo, keys_hi, values = d.buffer("keys lo", 4 * n), d.buffer("keys hi", 4 * n), d.buffer("values", 4 * n)
-        d.run(d.kernel("morton.comp"), groups(n), {0: centroids, 1: keys_lo, 2: keys_hi, 3: values, 4: frame_boxes},
-              n=n, **morton_uniforms(config, frame, k, extended))
+        d.run(d.kernel("morton_codes.comp"), groups(n), {0: centroids, 1: keys_lo, 2: keys_hi, 3: values,
+                                                          4: frame_boxes}, n=n, **morton_uniforms(frame))
     if record is not None:
         codes = d.read(keys_lo, np.uint32, n).astype(np.uint64)
         codes |= d.read(keys_hi, np.uint32, n).astype(np.uint64) << np.uint64(32)
 
     # Step 3: the stable sort by (code, index); the sorted primitives are the first clusters.
     with timer("sort"):
-        order = radix_sort(d, scan, keys_lo, keys_hi, values, n, config.morton_bits)[2]
-    with timer("leaf clusters"):
+        order = radix_sort(d, scan, keys_lo, keys_hi, values, n, frame.morton_bits)[2]
         node_boxes, children = d.buffer("node boxes", 24 * m), d.buffer("children", 8 * m)
         clusters = [d.buffer("clusters (even iterations)", 32 * n), d.buffer("clusters (odd iterations)", 32 * n)]
-        d.run(d.kernel("leaf_clusters.comp"), groups(n), {0: order, 1: input_boxes, 2: frame_boxes, 3: node_boxes,
-                                                          4: children, 5: clusters[0]}, n=n)
+        d.run(d.kernel("sort_leaf_clusters.comp"), groups(n), {0: order, 1: input_boxes, 2: frame_boxes,
+                                                               3: node_boxes, 4: children, 5: clusters[0]}, n=n)
     if record is not None:
         record.morton(exponent, frame, codes, d.read(order, np.int32, n))
 
@@ -175,10 +164,9 @@ def _build(d: Device, boxes: np.ndarray, config: Config, record, progress, timer
         raise RuntimeError(f"GL build ended with {final[parity]} clusters and next free id {final[2 + parity]} "
                            f"after {iterations} iterations (expected 1 and 0): a driver or shader bug")
 
-    with timer("read back"):
-        tree = d.read(node_boxes, np.float32, 6 * m).reshape(m, 2, 3)
-        links = d.read(children, np.int32, 2 * m).reshape(m, 2)
-        sorted_prims = d.read(order, np.int32, n)
+    tree = d.read(node_boxes, np.float32, 6 * m).reshape(m, 2, 3)  # the binary tree: part of "total" only
+    links = d.read(children, np.int32, 2 * m).reshape(m, 2)
+    sorted_prims = d.read(order, np.int32, n)
     binary = binary_bvh(tree[:, 0], tree[:, 1], links[:, 0], links[:, 1], sorted_prims)
     if record is not None:
         record.nodes(binary.lo, binary.hi, binary.left, binary.right)
@@ -187,6 +175,5 @@ def _build(d: Device, boxes: np.ndarray, config: Config, record, progress, timer
     bvh = binary
     if config.collapses:
         bvh = collapse_gl(d, scan, state, node_boxes, children, order, loop.batch_args, loop.batch_range,
-                          iterations, n, frame_scale(exponent), config, record, timer)
-    extra = {"stage_seconds": dict(timer.seconds)} if timer.enabled else {}
-    return BuildOutput(bvh=bvh, binary=binary, iterations=iterations, frame_exponent=exponent, extra=extra)
+                          iterations, n, frame_scale(exponent), uniforms, record, timer)
+    return BuildOutput(bvh=bvh, binary=binary, iterations=iterations, frame_exponent=exponent)

@@ -65,7 +65,7 @@ class Device:
     def kernel(self, name: str, **defines):
         return self.programs.get(name, **defines)
 
-    def _prepare(self, program, buffers: dict, uniforms: dict) -> None:
+    def _prepare(self, program, buffers: dict, uniforms: dict, config: dict | None = None) -> None:
         # Binds and uniform values persist in GL, so unchanged ones are not sent again: on a GPU
         # the host's calls per dispatch, not the dispatch itself, bound a small iteration.
         for binding, buf in buffers.items():
@@ -73,24 +73,37 @@ class Device:
                 buf.bind_to_storage_buffer(binding)
                 self._bound[binding] = buf
         for name, value in uniforms.items():
-            key = (id(program), name)
-            if self._uniforms.get(key) == value:
-                continue
-            if name in program:
-                program[name] = value
-                self._uniforms[key] = value
-            elif f" {name};" not in program.ploc_source:  # absent from the source: a typo, not an optimisation
-                raise KeyError(f"GL shader {program.ploc_name} has no uniform {name!r}")
+            if not self._set(program, name, value) and f" {name};" not in program.ploc_source:
+                raise KeyError(f"GL shader {program.ploc_name} has no uniform {name!r}")  # a typo
+        for name, value in (config or {}).items():  # uniforms.config_uniforms: those the shader declares
+            self._set(program, name, value)
 
-    def run(self, program, group_count: int, buffers: dict, **uniforms) -> None:
+    def _set(self, program, name: str, value) -> bool:
+        """Set uniform `name` unless unchanged; False when the program has no such active uniform."""
+        key = (id(program), name)
+        if self._uniforms.get(key) == value:
+            return True
+        if name not in program:
+            return False
+        if isinstance(value, np.float32):
+            program[name].write(value.tobytes())  # the float32's own bytes: no rounding on the way
+        else:
+            program[name] = value
+        self._uniforms[key] = value
+        return True
+
+    def run(self, program, group_count: int, buffers: dict, config: dict | None = None, **uniforms) -> None:
+        """Dispatch `program`; `uniforms` must be the shader's, `config` (uniforms.config_uniforms)
+        sets those of the Config the shader declares."""
         if group_count > self.max_groups:
             raise ConfigError(f"GL shader {program.ploc_name} needs {group_count} workgroups, more than this "
                               f"driver's limit of {self.max_groups}; use a smaller scene or another execution")
-        self._prepare(program, buffers, uniforms)
+        self._prepare(program, buffers, uniforms, config)
         program.run(group_count)
         self.ctx.memory_barrier()
 
-    def run_indirect(self, program, args, offset: int, buffers: dict, **uniforms) -> None:
-        self._prepare(program, buffers, uniforms)
+    def run_indirect(self, program, args, offset: int, buffers: dict, config: dict | None = None,
+                     **uniforms) -> None:
+        self._prepare(program, buffers, uniforms, config)
         program.run_indirect(args, offset)
         self.ctx.memory_barrier()

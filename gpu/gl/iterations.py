@@ -1,12 +1,15 @@
 """Step 4: the PLOC iterations, nearest-neighbour search, mutual merges and compaction, until one
 cluster remains (reference/sequential.py's loop).
 
-Per iteration four dispatches: nearest_neighbour, merge_flags, merge_scan (one workgroup) and
-compaction. The cluster count never leaves the GPU: merge_scan writes the next iteration's
-indirect dispatch arguments, so the host issues iterations without reading anything back, and
-issues them in rounds of READBACK_EVERY, reading the count (4 bytes) after each round to decide
-whether to go on. Iterations past the last one dispatch zero workgroups and change nothing.
-Cluster arrays alternate between two buffers by iteration parity.
+Per iteration four dispatches, timed under the step they do: nearest_neighbours.comp
+("nearest_neighbours"), mutual_merges.comp and mutual_merges_scan.comp (one workgroup;
+"mutual_merges": the merge flags, the new ids and the next count) and compaction.comp
+("mutual_merges+compaction": the new nodes and the next cluster array in one pass, as CUDA's
+mutual_merge_and_compaction). The cluster count never leaves the GPU: mutual_merges_scan
+writes the next iteration's indirect dispatch arguments, so the host issues iterations without
+reading anything back, and issues them in rounds of READBACK_EVERY, reading the count (4 bytes)
+after each round to decide whether to go on. Iterations past the last one dispatch zero
+workgroups and change nothing. Cluster arrays alternate between two buffers by iteration parity.
 
 A debug build (a TraceRecorder given) reads the iteration's arrays back after every iteration
 and records them exactly as sequential.py does.
@@ -16,8 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ploc.reference.spec.steps import fused
+
 from ploc.gpu.gl.device import WG, Device, groups
 from ploc.gpu.gl.timing import NO_TIMER
+from ploc.gpu.gl.uniforms import config_uniforms
 
 # Iterations issued between two reads of the cluster count: the host must read it sometimes to
 # stop (the iteration count is unknown, up to N - 1), but never needs it to issue an iteration.
@@ -30,6 +36,7 @@ READBACK_EVERY = 8
 
 # Window sizes (in boxes) compiled for the shared-memory search: the smallest class >= r is used.
 SHARED_RADII = (16, 64, 256, 512)  # 512: (256 + 1024) boxes x 24 bytes = 30 KB of shared memory
+MERGES_AND_COMPACTION = fused("mutual_merges", "compaction")  # compaction.comp's pass
 
 S_COUNT, S_ITERATIONS, S_ARGS = 8, 12, 16  # as common.glsl
 CLUSTER = np.dtype([("box", "<f4", 6), ("node", "<i4"), ("unused", "<i4")])  # cluster.glsl
@@ -38,8 +45,8 @@ CLUSTER = np.dtype([("box", "<f4", 6), ("node", "<i4"), ("unused", "<i4")])  # c
 def search_kernel(device: Device, radius: int):
     for limit in SHARED_RADII:
         if radius <= limit:
-            return device.kernel("nearest_neighbour.comp", WINDOW_CAPACITY=WG + 2 * limit)
-    return device.kernel("nearest_neighbour.comp", WINDOW_IN_BUFFER=1)
+            return device.kernel("nearest_neighbours.comp", WINDOW_CAPACITY=WG + 2 * limit)
+    return device.kernel("nearest_neighbours.comp", WINDOW_IN_BUFFER=1)
 
 
 class Iterations:
@@ -65,8 +72,7 @@ class Iterations:
                 if record is not None:
                     self._record(record, self.clusters[k & 1], count)
                 k += 1
-            with timer("termination read back"):
-                count = self.cluster_count(k)
+            count = self.cluster_count(k)  # part of "total" only: it belongs to no step
             if progress is not None:
                 progress(count)
         return int(self.device.read(self.state, np.uint32, 1, 4 * S_ITERATIONS)[0])
@@ -80,21 +86,21 @@ class Iterations:
         d = self.device
         # Config.radius_schedule: iteration k searches with config.radius_at(k) <= config.radius (the
         # host counts the iterations it issues; those after the last one do nothing, whatever r).
+        uniforms = config_uniforms(config, k)
         search = search_kernel(d, config.radius)
-        flags, scan = d.kernel("merge_flags.comp"), d.kernel("merge_scan.comp")
+        flags, scan = d.kernel("mutual_merges.comp"), d.kernel("mutual_merges_scan.comp")
         compaction = d.kernel("compaction.comp", **({"RECORD": 1} if recording else {}))
         parity = k & 1
         here, there = self.clusters[parity], self.clusters[1 - parity]
         args = 4 * (S_ARGS + 3 * parity)
-        with timer("nearest-neighbour search"):
+        with timer("nearest_neighbours"):
             d.run_indirect(search, self.state, args, {0: self.state, 1: here, 2: self.nn, 3: self.dist},
-                           parity=parity, radius=config.radius_at(k), paper_ties=1 if config.ties == "paper" else 0)
-        with timer("mutual merges (flags)"):
+                           config=uniforms, parity=parity)
+        with timer("mutual_merges"):
             d.run_indirect(flags, self.state, args, {0: self.state, 2: self.nn, 4: self.block_sums}, parity=parity)
-        with timer("mutual merges (scan)"):
             d.run(scan, 1, {0: self.state, 4: self.block_sums, 5: self.batch_args, 6: self.batch_range},
                   parity=parity)
-        with timer("compaction"):
+        with timer(MERGES_AND_COMPACTION):
             buffers = {0: self.state, 1: here, 2: self.nn, 3: there, 4: self.block_sums, 5: self.node_boxes,
                        6: self.children}
             if recording:

@@ -1,8 +1,15 @@
-"""The compute shaders in shaders/: one `.comp` file per PLOC step, sharing `.glsl` snippets.
+"""The compute shaders in shaders/: `.comp` files named by their PLOC step, sharing `.glsl` snippets.
+
+A shader's name starts with the step it does (ploc.reference.spec.steps: boxes_centroids.comp,
+morton_codes.comp, nearest_neighbours.comp, mutual_merges_scan.comp, compaction.comp, collapse_*),
+or with a HELPER_PREFIXES prefix for the building blocks several steps use (the radix sort, the
+prefix scan); tests/test_gl_steps.py holds every file to that.
 
 Core GLSL has no #include, so the host expands `#include "name.glsl"` lines (each file once) and
-puts compile-time `#define`s right after `#version`. Programs are compiled once per context and
-set of defines, so a build pays for compilation only the first time a process uses a shader.
+puts compile-time `#define`s right after `#version`: first the Config's enum constants
+(uniforms.GLSL_CONSTANTS, e.g. TIES_PAPER), then the shader's own. Programs are compiled once per
+context and set of defines, so a build pays for compilation only the first time a process uses
+a shader.
 """
 
 from __future__ import annotations
@@ -11,7 +18,10 @@ import re
 from functools import lru_cache
 from pathlib import Path
 
+from ploc.gpu.gl.uniforms import GLSL_CONSTANTS
+
 SHADERS = Path(__file__).with_name("shaders")
+HELPER_PREFIXES = ("radix_", "scan_")  # the sort's radix passes (sort.py), the generic prefix scan (scan.py)
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.M)
 
 
@@ -40,7 +50,7 @@ def source(name: str, defines: tuple[tuple[str, object], ...] = ()) -> str:
     version, _, body = text.partition("\n")
     if not version.startswith("#version"):
         raise ValueError(f"GL shader {name} must start with #version")
-    lines = "".join(f"#define {key} {value}\n" for key, value in defines)
+    lines = "".join(f"#define {key} {value}\n" for key, value in GLSL_CONSTANTS + tuple(defines))
     return f"{version}\n{lines}{body}"
 
 

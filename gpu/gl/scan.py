@@ -5,7 +5,7 @@ workgroups, so no decoupled look-back): each block of 1024 values is reduced, on
 the block sums with a running carry, and each block scans again from its offset. Integer sums,
 so the result is exact and deterministic. Used by the radix sort (the digit histograms) and the
 collapse (new node indices and leaf ranges); the PLOC iterations have their own fused version
-(merge_flags, merge_scan, compaction) whose length stays on the GPU.
+(mutual_merges, mutual_merges_scan, compaction) whose length stays on the GPU.
 """
 
 from __future__ import annotations

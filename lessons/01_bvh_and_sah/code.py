@@ -12,7 +12,7 @@ import numpy as np
 
 from ploc.reference import Config, load_scene, sah_cost
 from ploc.reference import build
-from ploc.reference.spec import validate
+from ploc.reference.spec.validate import validate
 from ploc.reference.tools.build import primitive_boxes
 from ploc.reference.spec.bvh import Bvh
 from ploc.reference.spec.geometry import surface_area_f64

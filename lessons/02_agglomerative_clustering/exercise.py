@@ -2,8 +2,9 @@
 
 Write `merges_at(i, nn)`: True when slot i creates a new node in this iteration. `nn` is the list
 of every slot's nearest neighbour (a slot index). Two clusters merge when each is the other's
-nearest neighbour (a mutual pair); of the two slots, exactly one creates the node, so that every
-pair merges once.
+nearest neighbour (a mutual pair: nn[nn[i]] == i); of the two slots, the lower one creates the
+node (i < nn[i]) and the upper one is emptied, so that every pair merges once. A slot whose
+nearest neighbour did not choose it back creates nothing.
 
 Copy this file, fill in the body, then check it inside the reference pipeline:
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from ploc.reference import Config, load_scene
 from ploc.reference import build
-from ploc.reference.spec import validate
+from ploc.reference.spec.validate import validate
 from ploc.reference.spec.trace import STATE_INTERIOR, STATE_INVALID, STATE_LEAF
 
 SCENE = "builtin:city"

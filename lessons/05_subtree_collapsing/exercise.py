@@ -13,7 +13,9 @@ Return (cost_leaf, cost_interior, collapsible):
 
     cost_leaf      the cost of making this subtree one leaf: c_I · SA · n
     cost_interior  the cost of keeping the node: c_T · SA + C(left) + C(right)
-    collapsible    adaptive mode: whether the leaf is cheaper; fixed mode: whether n <= max_leaf
+    collapsible    adaptive mode: whether the leaf is strictly cheaper (cost_leaf < cost_interior;
+                   at an exact tie the node is kept); fixed mode: whether n <= max_leaf, whatever
+                   the costs (return them anyway)
 
 Every argument is a numpy float32, and the trace compares costs bit for bit: evaluate the sums
 and products left to right, in the order written above.

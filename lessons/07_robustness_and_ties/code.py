@@ -14,7 +14,7 @@ import numpy as np
 
 from ploc.reference import Config, load_scene
 from ploc.reference import build
-from ploc.reference.spec import validate
+from ploc.reference.spec.validate import validate
 from ploc.reference.spec.geometry import F32, frame_exponent, surface_area
 
 

@@ -4,8 +4,12 @@ Write `tie_key(i, j, ties)`: what decides between candidates j of cluster i at e
 the smaller key wins (compare tuples). Two rules:
 
     "paper"   the lowest slot index wins (the original code's rule)
-    "robust"  the nearer offset |j - i| wins; at equal offsets, an even i prefers j = i + 1 and an
-              odd i prefers j = i - 1
+    "robust"  the nearer offset |j - i| wins; at equal offsets (every offset: 1, 2, 3, ...) an even
+              i prefers the candidate above it (j = i + 1, i + 2, ...) and an odd i the one below
+              (j = i - 1, i - 2, ...)
+
+Your key need not equal the reference's; it must rank the candidates the same way, and never
+give two different candidates equal keys.
 
 Copy this file, fill in the body, then check it inside the reference pipeline:
 

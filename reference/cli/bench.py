@@ -72,9 +72,12 @@ def run_bench(args) -> int:
         if any(r < 1 for r in radii):
             raise ConfigError(f"--radii must be >= 1, got {args.radii!r}")
     sah = parse_constants(args.sah)
+    from ploc.reference.cli.common import check_outputs
+
+    check_outputs((args.markdown, "--markdown"))
     out = Path(args.out)
     if args.from_json:
-        doc = report.read_json(args.from_json)
+        doc = read_bench_json(args.from_json)
         info, rows, unavailable, json_path = doc["machine"], doc["results"], doc["unavailable"], Path(args.from_json)
     else:
         scenes = [load_scene(s) for s in (args.scenes or default_scenes(args.quick))]
@@ -106,6 +109,45 @@ def run_bench(args) -> int:
     for line in problems:
         print(f"ploc bench: check failed: {line}", file=sys.stderr)
     return 1 if problems else 0
+
+
+def read_bench_json(path) -> dict:
+    """A bench.json through the reading boundary (size, nesting) and checked against the fields the
+    tables and plots use, so a hand-edited or foreign file is one clear error, not a crash."""
+    from ploc.reference.spec.archive import json_kind, read_json
+    from ploc.reference.spec.errors import TraceError
+    from ploc.reference.tools.bench import plots, report
+
+    doc = read_json(path, TraceError)
+
+    def fail(text):
+        raise TraceError(f"{path}: {text}")
+
+    if not isinstance(doc, dict):
+        fail(f"a bench JSON file holds an object, not {json_kind(doc)}")
+    if doc.get("format") != report.FORMAT or type(doc.get("version")) is not int or not 1 <= doc["version"] <= report.VERSION:
+        fail(f"not a {report.FORMAT} version {report.VERSION} file")
+    for key, kind in (("machine", dict), ("unavailable", dict), ("results", list)):
+        if not isinstance(doc.get(key), kind):
+            fail(f"'{key}' is not a {kind.__name__}")
+    number = (int, float)
+    for i, row in enumerate(doc["results"]):
+        if not isinstance(row, dict):
+            fail(f"results[{i}] is not an object")
+        for key, kinds in (("scene", str), ("method", str), ("key", str), ("family", str)):
+            if not isinstance(row.get(key), kinds):
+                fail(f"results[{i}] '{key}' is {row.get(key)!r}, expected a string")
+        if row["family"] not in plots.STYLE:
+            fail(f"results[{i}] family {row['family']!r} is not one of {', '.join(plots.STYLE)}")
+        if not (row.get("leaves") is None or isinstance(row.get("leaves"), str)):
+            fail(f"results[{i}] 'leaves' is {row['leaves']!r}, expected a string or null")
+        for key in ("build_seconds", "sah_cost", "radius"):
+            if key in row and row[key] is not None and (type(row[key]) is bool or not isinstance(row[key], number)):
+                fail(f"results[{i}] '{key}' is {row[key]!r}, expected a number")
+        for key in ("ray_cost", "time_to_image"):
+            if key in row and not isinstance(row[key], dict):
+                fail(f"results[{i}] '{key}' is not an object")
+    return doc
 
 
 def _run_with_progress(engine, scenes, method_list, settings, console):

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from rich.console import Console
 from rich.table import Table
+
+from ploc.reference.spec.errors import ConfigError
 
 from ploc.reference.tools.build import build
 from ploc.reference.spec.bvh import save_bvh
 from ploc.reference.tools.refit import DEFAULT_THRESHOLD, DEFORMATIONS
 from ploc.reference.tools.scenes import load_scene
 from ploc.reference.spec.validate import validate
-from ploc.reference.cli.common import add_build_options, auto_from, cluster_progress, config_from, emit_json
+from ploc.reference.cli.common import (add_build_options, auto_from, check_outputs, check_paper_ties, check_scene_arg,
+                                      cluster_progress, config_from, emit_json)
 
 
 def register(sub) -> None:
@@ -25,8 +30,8 @@ def register(sub) -> None:
     p.add_argument("--no-metrics", action="store_true", help="skip the quality metrics in --json")
     # Animations (reference/refit.py): SCENE may be a folder of .npy frames or an (F, N, 3, 3) .npy.
     p.add_argument("--frames", type=int, help="animate SCENE procedurally over this many frames (--deform)")
-    p.add_argument("--deform", choices=DEFORMATIONS, default="wave", help="the procedural animation (default wave)")
-    p.add_argument("--refit-threshold", type=float, default=DEFAULT_THRESHOLD,
+    p.add_argument("--deform", choices=DEFORMATIONS, default=None, help="the procedural animation (default wave)")
+    p.add_argument("--refit-threshold", type=float, default=None,
                    help=f"refit a frame while its SAH cost is below (1 + T) x the last rebuild's (default {DEFAULT_THRESHOLD})")
     p.set_defaults(run=run_build)
 
@@ -39,6 +44,7 @@ def register(sub) -> None:
 
 def build_report(scene, args, trace_path=None) -> tuple[dict, object]:
     config = config_from(args)
+    check_paper_ties(scene, config)
     with cluster_progress(len(scene), not args.json) as progress:
         result = build(scene, config, impl=args.impl, record=trace_path is not None, progress=progress,
                        auto=auto_from(args))
@@ -99,8 +105,17 @@ def print_report(report: dict, console: Console) -> None:
 def run_build(args) -> int:
     from ploc.reference.tools.refit import is_animation_file
 
+    check_scene_arg(args.scene)
     if args.frames is not None or is_animation_file(args.scene):
         return run_animation(args)
+    for option, value in (("--deform", args.deform), ("--refit-threshold", args.refit_threshold)):
+        if value is not None:
+            raise ConfigError(f"{option} animates a scene: give --frames N (or a folder or (F, N, 3, 3) .npy of frames)")
+    if args.metrics and args.no_metrics:
+        raise ConfigError("--metrics and --no-metrics contradict each other; give one")
+    if args.explain and args.json:
+        raise ConfigError("--explain prints the plan as text; with --json the plan is the report's 'plan' entry")
+    check_outputs((args.out, "--out"), (args.trace, "--trace"), inputs=[args.scene])
     scene = load_scene(args.scene)
     report, result = build_report(scene, args, args.trace)
     if args.out:
@@ -118,15 +133,37 @@ def run_build(args) -> int:
 
 def run_animation(args) -> int:
     """Build frame 0, then refit or rebuild each next frame; one table row per frame."""
+    from ploc.reference.spec.archive import MAX_FRAMES, MAX_PRIMITIVES, check_output_path
     from ploc.reference.tools.refit import build_animation, deformed, load_animation
 
+    for option, given in (("--trace", args.trace), ("--explain", args.explain), ("--metrics", args.metrics)):
+        if given:
+            raise ConfigError(f"{option} is not available for an animation (each frame is a build or a refit); "
+                              f"build one frame's scene without --frames for it")
+    if args.out is not None:  # a folder of frame_NNNN.bvh files
+        if args.out == "" or (Path(args.out).exists() and not Path(args.out).is_dir()):
+            raise ConfigError(f"{args.out!r}: --out of an animation names a folder for its frame_NNNN.bvh files")
     if args.frames is not None:
+        if args.frames < 1:
+            raise ConfigError(f"--frames must be at least 1, got {args.frames}")
+        MAX_FRAMES.check(args.frames, "--frames", "frame count", ConfigError)
         scene = load_scene(args.scene)
-        animation = deformed(scene.primitives, args.deform, args.frames, scene.name)
+        animation = deformed(scene.primitives, args.deform or "wave", args.frames, scene.name)
     else:
+        if args.deform is not None:
+            raise ConfigError("--deform animates one scene procedurally: give --frames N with it")
         animation = load_animation(args.scene)
-    results = build_animation(animation, config_from(args), args.impl, args.refit_threshold, auto_from(args),
-                              check=True)
+        MAX_FRAMES.check(len(animation), animation.name, "frame count", ConfigError)
+    config = config_from(args)
+    first = animation.frame(0)
+    MAX_PRIMITIVES.check(len(first) * len(animation), animation.name, "primitives over all frames", ConfigError)
+    check_paper_ties(load_scene_array(first, animation.name), config)
+    threshold = DEFAULT_THRESHOLD if args.refit_threshold is None else args.refit_threshold
+    if args.out:
+        for k in range(len(animation)):
+            check_output_path(f"{args.out}/frame_{k:04d}.bvh", "--out frame")
+    results = build_animation(animation, config, args.impl, threshold, auto_from(args), check=True)
+    args.refit_threshold = threshold
     frames = [r.to_json() for r in results]
     if args.out:
         for r, row in zip(results, frames):
@@ -148,7 +185,15 @@ def run_animation(args) -> int:
     return 0 if report["valid"] else 1
 
 
+def load_scene_array(primitives, name):
+    from ploc.reference.spec.scene import Scene
+
+    return Scene(name, primitives)
+
+
 def run_trace(args) -> int:
+    check_scene_arg(args.scene)
+    check_outputs((args.output, "--output"), inputs=[args.scene])
     scene = load_scene(args.scene)
     report, _ = build_report(scene, args, args.output)
     if args.json:

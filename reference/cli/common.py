@@ -1,9 +1,12 @@
-"""Pieces every subcommand shares: build options, JSON output, progress bars."""
+"""Pieces every subcommand shares: build options, JSON output, progress bars, and the checks of
+option values that the readers and writers cannot make alone (empty names, outputs that collide,
+limits on procedural parameters; archive.py declares the limits)."""
 
 from __future__ import annotations
 
 import contextlib
 import json
+import os
 import sys
 
 from ploc.reference.spec.config import MORTON_AXES, MORTON_BITS, TIE_RULES, Config
@@ -25,11 +28,82 @@ def add_build_options(p) -> None:
                    help="nonflat leaves flat axes out of the codes; auto: the same (default all)")
 
 
+def check_outputs(*paths_and_options, inputs=()) -> None:
+    """Check each given (path, option) output before any work: a file name, not a folder or a
+    special file, not one of `inputs`, no two options naming the same file (archive.check_output_path)."""
+    from ploc.reference.spec.archive import check_output_path, note_input
+    from ploc.reference.spec.errors import PlocError
+
+    for path in inputs:
+        if path:
+            note_input(path)
+    seen = {}
+    for path, option in paths_and_options:
+        if path is None:
+            continue
+        check_output_path(path, f"{option} file")
+        key = os.path.abspath(path)
+        if key in seen:
+            raise PlocError(f"{path}: named by both {seen[key]} and {option}; give two different files")
+        seen[key] = option
+
+
+def check_source_file(path: str) -> None:
+    """A learner's Python file through the reading boundary: a regular file of bounded size, UTF-8."""
+    from ploc.reference.spec.archive import MAX_SOURCE_BYTES, regular_input
+    from ploc.reference.spec.errors import PlocError
+
+    file = regular_input(path, PlocError, "Python file")
+    MAX_SOURCE_BYTES.check(file.stat().st_size, path, "file size", PlocError)
+    try:
+        file.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise PlocError(f"{path}: not UTF-8 text (byte {e.start}); save the file as UTF-8") from None
+
+
+def check_scene_arg(scene: str) -> None:
+    from ploc.reference.spec.errors import SceneError
+
+    if not scene.strip():
+        raise SceneError(f"{scene!r}: empty scene name (give builtin:NAME, shared:NAME or a file)")
+
+
+def check_paper_ties(scene, config) -> None:
+    """--ties paper merges one pair per iteration among identical primitives (design section 2):
+    n copies take n - 1 iterations, so time and trace grow as n^2. MAX_PAPER_TIES bounds n."""
+    if config.ties != "paper" or len(scene) < 2:
+        return
+    import numpy as np
+
+    from ploc.reference.spec.archive import MAX_PAPER_TIES
+    from ploc.reference.spec.errors import ConfigError
+
+    limit = MAX_PAPER_TIES.value
+    if len(scene) <= limit:
+        return
+    rows = np.ascontiguousarray(scene.boxes.reshape(len(scene), 6)).view(np.dtype((np.void, 24))).ravel()
+    largest = int(np.unique(rows, return_counts=True)[1].max())
+    if largest > limit:
+        raise ConfigError(f"{scene.name}: --ties paper on {largest} identical primitives takes {largest - 1} "
+                          f"iterations (quadratic time and trace); the limit is {limit} (set "
+                          f"${MAX_PAPER_TIES.name} to allow more, or use --ties robust)")
+
+
 def config_from(args) -> Config:
     """The Config the options give; a field set to `auto` keeps its default (see auto_from)."""
     bits = Config.morton_bits if args.morton == "auto" else int(args.morton)
     axes = Config.morton_axes if args.morton_axes == "auto" else args.morton_axes
-    return Config(radius=args.radius, ties=args.ties, leaves=args.leaves, morton_bits=bits, morton_axes=axes)
+    config = Config(radius=args.radius, ties=args.ties, leaves=args.leaves, morton_bits=bits, morton_axes=axes)
+    # Every execution stores radius and leaf sizes in int32 (the trace format, the native module).
+    for name, value in (("--radius", config.radius), ("--leaves", config.max_leaf_size)):
+        if value is not None and value > INT32_MAX:
+            from ploc.reference.spec.errors import ConfigError
+
+            raise ConfigError(f"{name} {value} is above {INT32_MAX}, the largest value the executions store")
+    return config
+
+
+INT32_MAX = 2**31 - 1
 
 
 def auto_from(args) -> tuple[str, ...]:

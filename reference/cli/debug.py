@@ -68,9 +68,10 @@ def debugger_binary(build: bool = True, crate: Path = CRATE, binary: Path = BINA
 
 def run_debug(args) -> int:
     traces = [args.trace] + ([args.trace_b] if args.trace_b else [])
+    from ploc.reference.spec.archive import regular_input
+
     for t in traces:
-        if not Path(t).is_file():
-            raise TraceError(f"{t}: file not found")
+        regular_input(t, TraceError, "trace file")  # a FIFO or a folder is refused here, not by the debugger
     if not args.check and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise PlocError("no display to open the debugger's window on (DISPLAY is not set); "
                         "use --check for a summary without a window, or run it under X (e.g. xvfb-run)")

@@ -4,8 +4,10 @@
     ploc lesson run N            run lessons/NN_*/code.py (what the lesson's page shows)
     ploc lesson check N FILE     run FILE's function inside the reference pipeline and compare traces
 
-`check` exits 0 when the function gives the reference's run bit for bit on every case, 1 when it
-does not (naming the first differing iteration, step and cluster), 2 for a bad lesson or file.
+`check` exits 0 when the function gives the reference's answers on every boundary case and the
+reference's run bit for bit on every pipeline case, 1 when it does not (the inputs, both values,
+the first differing iteration, step and cluster, and a picture), 2 for a bad lesson or file. It
+runs the learner's code in a child process with a time limit per call (ploc.lessons.checker).
 """
 
 from __future__ import annotations
@@ -29,6 +31,13 @@ def register(sub) -> None:
     check.add_argument("number", type=int, help="lesson number (see `ploc lesson list`)")
     check.add_argument("file", help="your copy of the lesson's exercise.py, with the function filled in")
     check.add_argument("--json", action="store_true", help="print one JSON object")
+    check.add_argument("--save-trace", metavar="OUT.trace",
+                       help="write your run (of the first case that differs) as a trace, and the reference's beside "
+                            "it as OUT.reference.trace, for ploc view, ploc compare and ploc debug")
+    check.add_argument("--figure", metavar="PNG",
+                       help="where to draw the first difference (default: a file in the system's temp folder)")
+    check.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
+                       help="the limit on each call of your function (default 2 s)")
     check.set_defaults(run=run_check)
 
 
@@ -58,7 +67,7 @@ def run_list(args) -> int:
 
 
 def run_code(args) -> int:
-    import ploc.lessons
+    from ploc import lessons
 
     lessons.get(args.number)
     lessons.run_code(args.number)
@@ -66,11 +75,18 @@ def run_code(args) -> int:
 
 
 def run_check(args) -> int:
-    from ploc.lessons.checker import check
+    # In a child process: nothing in the learner's file (an exit, a hang, a crash) can pass for success.
+    from ploc.lessons.checker import check_isolated
+    from ploc.lessons.limits import DEFAULT_SECONDS
+    from ploc.reference.cli.common import check_outputs, check_source_file
 
-    result = check(args.number, args.file)
+    check_source_file(args.file)  # the reading and writing boundaries (archive.py)
+    check_outputs((args.save_trace, "--save-trace"), (args.figure, "--figure"), inputs=[args.file])
+    result = check_isolated(args.number, args.file, save_trace=args.save_trace, figure=args.figure,
+                            seconds=args.time_limit or DEFAULT_SECONDS)
+    report = result.pop("report")
     if args.json:
-        emit_json(result.to_json())
+        emit_json(result)
     else:
-        print(result.report())
-    return 0 if result.matches else 1
+        print(report)
+    return 0 if result["matches"] else 1

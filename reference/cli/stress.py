@@ -17,7 +17,7 @@ import sys
 
 from rich.console import Console
 
-from ploc.reference.cli.common import emit_json
+from ploc.reference.cli.common import check_outputs, emit_json
 
 BENCHES = ("scale", "plan", "refit")
 
@@ -51,11 +51,14 @@ def run_stress(args) -> int:
     from ploc.reference.tools.stress import hostile, report
     from ploc.reference.tools.stress.runner import run_cases, selected_cases
 
+    check_outputs((args.output, "--output"))
     impls = args.impl or executions.names()
     cases = selected_cases(args.case, args.group)
     with _progress(len(cases) * len(impls), enabled=not args.json) as step:
         results = run_cases(cases, impls, progress=lambda case, impl: step(f"{case.name} / {impl}"))
-    files = None if args.no_files else [hostile.check_file(case) for case in hostile.FILES]
+    from ploc.reference.cli.main import main
+
+    files = None if args.no_files else [hostile.check_file(case, cli=main) for case in hostile.FILES]
     fuzz = hostile.fuzz(args.fuzz) if args.fuzz > 0 else None
     document = report.to_json(results, impls, files, fuzz)
     ok = report.passed(results, files, fuzz, allow_refused=args.allow_refused)

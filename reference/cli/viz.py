@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from ploc.reference.spec.errors import PlocError
 from ploc.reference.spec.trace import Trace
-from ploc.reference.cli.common import emit_json
+from ploc.reference.cli.common import check_outputs, emit_json
 
 AXES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
@@ -18,17 +18,24 @@ AXES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 def _add_common(p) -> None:
     p.add_argument("trace", help="a trace file (ploc trace SCENE -o FILE.trace)")
     p.add_argument("--views", default=None,
-                   help="comma-separated views: scene, morton, search, neighbours, merges, compaction, collapse, step")
+                   help="comma-separated views: scene, codes, zorder, curve, window, candidates, arrows, merges, "
+                        "compaction, tree, collapse, costs, step (default scene,step,window)")
     p.add_argument("--axes", choices=sorted(AXES),
                    help="projection of the 2D views (default xy, unless the scene is flat along x or y)")
-    p.add_argument("--cluster", type=int, help="slot the search view looks around (default: the middle one)")
+    p.add_argument("--cluster", type=int,
+                   help="slot whose window the window, candidates and scene views show (default: the middle one)")
+    p.add_argument("--primitive", type=int, help="primitive whose Morton code the codes view spells out "
+                                                 "(default: the middle one in sorted order)")
+    p.add_argument("--heights", choices=["iteration", "area"],
+                   help="tree view: nodes at the iteration that made them (default) or at SA / SA(root)")
 
 
 def register(sub) -> None:
     v = sub.add_parser("view", help="step through a trace in a window (keys, slider, jump box)")
     _add_common(v)
     v.add_argument("--step", default="0",
-                   help="first step: an index, or morton, sort, collapse, NAME:K (e.g. merge:3) (default 0)")
+                   help="first step: an index, or morton_codes, sort, collapse, NAME:K (e.g. mutual_merges:3 or "
+                        "nearest_neighbours:0; the short names morton, search, merge work too) (default 0)")
     v.add_argument("--save", metavar="PNG", help="write the window at --step to a PNG instead of opening it")
     v.set_defaults(run=run_view)
 
@@ -63,13 +70,15 @@ def register(sub) -> None:
 
 
 def _options(args) -> dict:
-    return {"axes": AXES[args.axes] if args.axes else None, "cluster": args.cluster}
+    return {"axes": AXES[args.axes] if args.axes else None, "cluster": args.cluster, "primitive": args.primitive,
+            "heights": args.heights}
 
 
 def run_view(args) -> int:
     from ploc.viz import views as viewlib
     from ploc.viz.stepper import INTERACTIVE_VIEWS, Stepper
 
+    check_outputs((args.save, "--save"), inputs=[args.trace])
     trace = Trace.load(args.trace)
     views = viewlib.parse_views(args.views) if args.views else INTERACTIVE_VIEWS
     step = int(args.step) if args.step.isdigit() else args.step
@@ -90,7 +99,8 @@ def run_view(args) -> int:
                         "backend): use --save FILE.png, ploc animate, or viz.view(trace) in Jupyter")
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=(4.6 * len(views) + 0.2, 5.6))
+    width, height = viewlib.figure_size(len(views), views)
+    fig = plt.figure(figsize=(width, height + 0.6))
     stepper = Stepper(trace, fig=fig, views=views, step=step, **_options(args))
     fig._ploc_stepper = stepper  # the figure keeps its controller alive while the window is open
     plt.show()
@@ -101,6 +111,7 @@ def run_animate(args) -> int:
     from ploc.viz import views as viewlib
     from ploc.viz.animate import animate
 
+    check_outputs((args.output, "--output"), inputs=[args.trace])
     trace = Trace.load(args.trace)
     views = viewlib.parse_views(args.views) if args.views else viewlib.DEFAULT_VIEWS
     report = animate(trace, args.output, views=views, fps=args.fps, max_frames=args.max_frames, dpi=args.dpi,
@@ -116,6 +127,7 @@ def run_animate(args) -> int:
 def run_render(args) -> int:
     from ploc.viz import pyvista3d
 
+    check_outputs((args.output, "--output"), inputs=[args.trace])
     trace = Trace.load(args.trace)
     panels = tuple(p.strip() for p in args.panels.split(","))
     if args.output:
@@ -132,6 +144,7 @@ def run_render(args) -> int:
 def run_rerun(args) -> int:
     from ploc.viz.rerun_export import export
 
+    check_outputs((args.output, "--output"), inputs=[args.trace])
     report = export(Trace.load(args.trace), args.output)
     if args.json:
         emit_json(report)

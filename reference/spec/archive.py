@@ -42,6 +42,7 @@ import io
 import json
 import math
 import os
+import signal
 import stat
 import struct
 import tempfile
@@ -148,9 +149,9 @@ def regular_input(path: str | os.PathLike, error: type[PlocError] = TraceError, 
 
     A FIFO or a device would block or stream forever, so they are refused before any open.
     """
-    path = Path(path)
-    if os.fspath(path) == "":
+    if os.fspath(path) == "":  # before Path(), which makes "" the current folder
         raise error(f"'': empty {what} name")
+    path = Path(path)
     try:
         st = os.stat(path)
     except FileNotFoundError:
@@ -183,6 +184,14 @@ def json_depth(value) -> int:
         depth = max(depth, level)
         stack.extend((child, level + 1) for child in children)
     return depth
+
+
+def json_kind(value) -> str:
+    """'a list', 'null', 'a string'...: a parsed JSON value's kind in JSON's words, for messages."""
+    if value is None:
+        return "null"
+    kinds = ((bool, "a boolean"), (dict, "an object"), (list, "a list"), (str, "a string"), ((int, float), "a number"))
+    return next(name for kind, name in kinds if isinstance(value, kind))
 
 
 def parse_json(data: bytes, source: str, error: type[PlocError] = TraceError):
@@ -267,10 +276,12 @@ def atomic_path(path: str | os.PathLike, what: str = "output file"):
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         prefix, suffix = _temporary_affixes(path.name, path.parent)
-        fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=path.parent)
+        # A signal between creating the file and recording it would leave it behind: hold them off.
+        with _signals_held():
+            fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=path.parent)
+            _LIVE_TEMPORARIES.add(tmp)
     except OSError as e:  # name the file the user asked for, not the temporary one
         raise OSError(e.errno, e.strerror, str(path)) from None
-    _LIVE_TEMPORARIES.add(tmp)
     os.close(fd)
     try:
         yield Path(tmp)
@@ -285,6 +296,20 @@ def atomic_path(path: str | os.PathLike, what: str = "output file"):
         raise
     finally:
         _LIVE_TEMPORARIES.discard(tmp)
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Block SIGINT, SIGTERM and SIGHUP for the block (where the platform can); they arrive after it."""
+    held = [getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)]
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def remove_temporaries() -> None:
@@ -424,7 +449,7 @@ def _read_open_archive(z: zipfile.ZipFile, source: str, fmt: str, max_version: i
     MAX_META_BYTES.check(meta_info.file_size, source, "meta.json size")
     meta = parse_json(_read_member_bytes(z, meta_info, meta_limit, source), f"{source}: meta.json")
     if not isinstance(meta, dict):
-        raise TraceError(f"{source}: meta.json is a {type(meta).__name__}, not an object")
+        raise TraceError(f"{source}: meta.json is {json_kind(meta)}, not an object")
     if meta.get("format") != fmt:
         raise TraceError(f"{source}: not a {fmt} file (format is {meta.get('format')!r})")
     version = meta.get("version")

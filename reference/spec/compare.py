@@ -112,12 +112,19 @@ def compare_traces(a: Trace, b: Trace) -> Divergence | None:
         if (d := _check("boxes", f"leaf {name}", A[f"nodes/{name}"][leaves], B[f"nodes/{name}"][leaves], "position",
                         array=f"nodes/{name}", rows=leaf_rows)):
             return d
-    offsets = A["iterations/offsets"]
+    offsets, offsets_b = A["iterations/offsets"], B["iterations/offsets"]
     for k in range(min(a.iterations, b.iterations)):
+        # Where iteration k starts and how many clusters it holds live in the offsets; runs that
+        # agree on every earlier iteration agree on the start, so a difference there is the cause.
+        if offsets[k] != offsets_b[k]:
+            return Divergence("iterations", "start", None, k, int(offsets[k]), int(offsets_b[k]), "entry",
+                              "iterations/offsets", k)
         ia, ib = a.iteration(k), b.iteration(k)
-        rows = np.arange(int(offsets[k]), int(offsets[k + 1]))
+        count = min(len(ia["clusters"]), len(ib["clusters"]))
+        rows = np.arange(int(offsets[k]), int(offsets[k]) + count)
         for f in ITERATION_FIELDS:
-            if (d := _check(STEP_OF_FIELD[f], f, ia[f], ib[f], "cluster", k, array=f"iterations/{f}", rows=rows)):
+            if (d := _check(STEP_OF_FIELD[f], f, ia[f][:count], ib[f][:count], "cluster", k,
+                            array=f"iterations/{f}", rows=rows)):
                 return d
             if f == "new_node":
                 slots = np.flatnonzero(ia[f] >= 0)
@@ -126,6 +133,9 @@ def compare_traces(a: Trace, b: Trace) -> Divergence | None:
                     if (d := _check("merge", f"node {name}", A[f"nodes/{name}"][ids], B[f"nodes/{name}"][ids],
                                     "cluster", k, slots, array=f"nodes/{name}", rows=ids)):
                         return d
+        if len(ia["clusters"]) != len(ib["clusters"]):
+            return Divergence("clusters", "cluster count", None, k, len(ia["clusters"]), len(ib["clusters"]), "entry",
+                              "iterations/offsets", k + 1)
     if a.iterations != b.iterations:
         return Divergence("iterations", "count", None, min(a.iterations, b.iterations), a.iterations, b.iterations,
                           array="iterations/offsets", element=min(a.iterations, b.iterations) + 1)

@@ -12,7 +12,7 @@ from ploc.reference.tools.stress.hostile import FILES, check_file
 
 @pytest.mark.parametrize("case", FILES, ids=[case.name for case in FILES])
 def test_hostile_file(case, tmp_path):
-    outcome = check_file(case, tmp_path)
+    outcome = check_file(case, tmp_path, cli=main)
     assert outcome.ok, f"{case.name} ({case.what}): {outcome.message}"
     assert not outcome.output_left
 

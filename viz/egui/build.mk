@@ -2,12 +2,16 @@
 #   make egui            build viz/egui/target/release/ploc-debugger (`ploc debug TRACE` runs it)
 #   make egui-fixtures   write the Rust tests' traces with the Python reference into build/egui-fixtures/
 #   make egui-test       cargo build --all-targets, the fixtures, cargo test; part of `make test`
-# Needs cargo >= 1.95 (rustup.rs); the image snapshots render through Mesa's lavapipe
-# (mesa-vulkan-drivers, in .ci/apt-packages.txt). The tests run in the release profile and are built
-# together with the binary (egui-all), so the egui stack is compiled once.
+# Needs cargo >= 1.95 (rustup.rs). `make test` builds the binary and every test in the light
+# `egui-test` profile (Cargo.toml), together (egui-all), so the egui stack is compiled once, and
+# the Python tests run that binary ($PLOC_DEBUGGER); `make egui` and `ploc debug` build the
+# optimised release binary for use. The image snapshots are rasterised on the CPU by the tests.
 EGUI_DIR := viz/egui
 EGUI_FIXTURES := build/egui-fixtures
 CARGO ?= cargo
+EGUI_PROFILE := egui-test
+# The Python tests (tests/test_egui_debugger.py, `ploc debug`) run the binary `make test` built.
+export PLOC_DEBUGGER ?= $(CURDIR)/$(EGUI_DIR)/target/$(EGUI_PROFILE)/ploc-debugger
 
 TEST_PREREQS += egui-test
 
@@ -22,7 +26,7 @@ egui: egui-cargo
 # --all-targets builds the binary, the tests and the example with one feature set (dev-dependencies
 # change some crates' features), so the egui stack is compiled once and `cargo test` only runs.
 egui-all: egui-cargo
-	cd $(EGUI_DIR) && $(CARGO) build --release --locked --all-targets
+	cd $(EGUI_DIR) && $(CARGO) build --profile $(EGUI_PROFILE) --locked --all-targets
 
 # Rewritten when the reference changes: the traces are its output, so the Rust tests always read
 # what the current reference writes.
@@ -33,6 +37,7 @@ $(EGUI_FIXTURES)/.stamp: $(STAMP) $(shell find reference -name '*.py') $(EGUI_DI
 	$(BIN)/ploc trace builtin:teaching --impl vectorized --leaves adaptive --radius 2 -o $(EGUI_FIXTURES)/teaching-r2.trace --json > /dev/null
 	$(BIN)/ploc trace builtin:random --impl vectorized -o $(EGUI_FIXTURES)/random.trace --json > /dev/null
 	$(BIN)/ploc trace builtin:copies --impl vectorized --leaves 4 -o $(EGUI_FIXTURES)/copies.trace --json > /dev/null
+	$(BIN)/ploc trace builtin:copies:n=64 --impl vectorized --ties paper -o $(EGUI_FIXTURES)/copies-paper.trace --json > /dev/null
 	touch $@
 
 egui-fixtures: $(EGUI_FIXTURES)/.stamp
@@ -41,4 +46,4 @@ egui-fixtures: $(EGUI_FIXTURES)/.stamp
 # stderr when it is unset (as under CI); a private empty folder keeps the log clean.
 egui-test: egui-all egui-fixtures
 	@mkdir -p -m 700 build/egui-xdg
-	cd $(EGUI_DIR) && XDG_RUNTIME_DIR=$(CURDIR)/build/egui-xdg $(CARGO) test --release --locked
+	cd $(EGUI_DIR) && XDG_RUNTIME_DIR=$(CURDIR)/build/egui-xdg $(CARGO) test --profile $(EGUI_PROFILE) --locked

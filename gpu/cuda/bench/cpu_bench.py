@@ -1,4 +1,4 @@
-"""The native backend against independent CPU builders, side by side in one run (issue 4, item 6).
+"""The native backend against independent CPU builders, side by side in one run (docs/benchmarks-native.md).
 
     .venv/bin/python gpu/cuda/bench/cpu_bench.py [--scenes bunny dragon_res2] [--rounds 7] [--json PATH]
 
@@ -60,7 +60,11 @@ def main() -> None:
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
 
+    from ploc.reference.spec.config import Config
+
     module = native.native_module()
+    binary_tree = native.cxx_config(module, Config())
+    adaptive = native.cxx_config(module, Config(leaves="adaptive"))
     binary = obvhs_binary()
     folder = shared_scenes_dir()
     report = {"machine_before": machine(), "scenes": {}}
@@ -69,16 +73,16 @@ def main() -> None:
         triangles = np.load(path)
         boxes = np.ascontiguousarray(np.stack([triangles.min(1), triangles.max(1)], 1) + np.float32(0))
         times = {"native": [], "native_adaptive": [], "obvhs": [], "embree_medium": []}
-        module.bench(boxes, 14, "robust", 1, 30, 3.0, 2.0, 1)  # warm-up (threads, page faults)
+        module.bench(boxes, binary_tree, 1)  # warm-up (threads, page faults)
         for _ in range(args.rounds):
             times["native"].append(statistics.median(
-                module.bench(boxes, 14, "robust", 1, 30, 3.0, 2.0, args.repeats)["milliseconds"]))
+                module.bench(boxes, binary_tree, args.repeats)["milliseconds"]))
             run = subprocess.run([str(binary), str(path), str(args.repeats)], capture_output=True, text=True, check=True)
             times["obvhs"].append(statistics.median(float(line.split()[1]) for line in run.stdout.split("\n") if line))
             times["embree_medium"].append(statistics.median(
                 embree.build_seconds(triangles, "medium") * 1e3 for _ in range(args.repeats)))
             times["native_adaptive"].append(statistics.median(
-                module.bench(boxes, 14, "robust", 0, 30, 3.0, 2.0, args.repeats)["milliseconds"]))
+                module.bench(boxes, adaptive, args.repeats)["milliseconds"]))
         median = {k: statistics.median(v) for k, v in times.items()}
         report["scenes"][name] = {
             "triangles": len(triangles), "median_ms": median, "rounds_ms": times,

@@ -1,17 +1,24 @@
-"""The CUDA backend's benchmark (issue 4, item 6), run by gpu/cuda/device_check.sh on a GPU machine.
+"""The CUDA backend's benchmark at 1M and 10M primitives, run by gpu/cuda/device_check.sh.
 
-    python3 gpu/cuda/bench/gpu_bench.py --json OUT.json [--repeats 10] [--check-native]
+    python3 gpu/cuda/bench/gpu_bench.py --json OUT.json [--backend cuda|native] [--copies 5 50]
+                                        [--repeats 10] [--save-scene PATH]
 
-Scenes beyond the shared ones are tiles of dragon_res2 (202,520 triangles) on a grid with gaps:
-x5 (1.01M) and x50 (10.1M). Each build is timed with CUDA events around the whole device build
-from boxes already on the GPU to the tree on the GPU (no upload, no download), radius 14, robust
-ties, 30-bit codes, binary (leaves 1) and with the adaptive SAH collapse; the median of
-`--repeats` builds after one warm-up.
-
-Achieved bandwidth is a model, not a counter: the bytes a build must move if every pass reads
-and writes each array it needs exactly once (listed in model_bytes), divided by the median time,
-against the card's peak (memory clock x bus width). Peak device memory is the high-water mark of
-the build's own allocations (input boxes included), per triangle.
+The scenes are tiles of dragon_res2 (202,520 triangles) on a grid with gaps: x5 (1.01M) and x50
+(10.1M). Per scene and tree (binary, and with the adaptive SAH collapse), radius 14, robust ties,
+30-bit codes:
+- total: `module.bench`, CUDA events around the device build from boxes already on the GPU to the
+  tree on the GPU (no upload, no download, no synchronisation between steps); the median of
+  `--repeats` builds after a warm-up. On the native backend, the host clock around build_full.
+- per step: `module.build` with stage timings (a synchronisation between steps, so their sum is
+  a little above the total), keyed by ploc/reference/spec/steps.py, the median of three builds;
+- GB/s: a model, not a counter: the bytes a build must move if every pass reads and writes each
+  array it needs once (model_bytes), over the median total, beside the card's peak (memory clock
+  x bus width): the goals of docs/benchmarks-native.md (10M binary <= 2 ms, with the collapse
+  <= 3 ms; 1M <= 0.3 ms) sit against that floor;
+- device bytes per primitive: the high-water mark of the build's own allocations, input included.
+At 1M the tree is also compared with the native backend's, array for array. --save-scene writes
+the 1M triangles as .npy for the Nsight Compute step. Without a GPU, --backend native runs the
+same on the CPU (the dry run).
 """
 
 from __future__ import annotations
@@ -72,49 +79,58 @@ def model_bytes(n: int, batch_begin: list[int], collapse: bool) -> int:
 
 def main() -> None:
     from ploc.gpu.cuda import native
+    from ploc.reference.spec.config import Config
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", type=Path, required=True)
+    parser.add_argument("--backend", choices=("cuda", "native"), default="cuda")
+    parser.add_argument("--copies", type=int, nargs="+", default=[5, 50], help="tiles of dragon_res2 per scene")
     parser.add_argument("--repeats", type=int, default=10)
-    parser.add_argument("--check-native", action="store_true", help="compare the trees with the native backend")
+    parser.add_argument("--save-scene", type=Path, help="write the first scene's triangles here (.npy)")
     args = parser.parse_args()
 
-    cuda = native.cuda_module()
-    report = {"device": cuda.device_description(), "peak_bandwidth_gbs": cuda.device_bandwidth_gbs(),
-              "date": time.strftime("%Y-%m-%d %H:%M"), "cpu_cores": os.cpu_count(), "runs": []}
+    module = native.cuda_module() if args.backend == "cuda" else native.native_module()
+    report = {"backend": args.backend, "device": module.device_description(),
+              "peak_bandwidth_gbs": module.device_bandwidth_gbs(), "date": time.strftime("%Y-%m-%d %H:%M"),
+              "cpu_cores": os.cpu_count(), "runs": []}
     print(report["device"], f"peak {report['peak_bandwidth_gbs']:.0f} GB/s", flush=True)
-    from ploc.reference.tools.scenes import shared_scenes_dir
-
-    dragon = np.load(shared_scenes_dir() / "dragon_res2.npy")
-    scenes = [("bunny", np.load(shared_scenes_dir() / "bunny.npy")), ("dragon_res2", dragon),
-              ("dragon_res2 x5", tiled(dragon, 5)), ("dragon_res2 x50", tiled(dragon, 50))]
-    for name, triangles in scenes:
+    folder = Path(os.environ.get("PLOC_SHARED_SCENES", REPO.parent / "shared" / "scenes"))
+    dragon = np.load(folder / "dragon_res2.npy")
+    for copies in args.copies:
+        triangles = tiled(dragon, copies)
+        if args.save_scene and copies == args.copies[0]:
+            np.save(args.save_scene, triangles)
         boxes = boxes_of(triangles)
+        del triangles
         n = len(boxes)
-        for leaves, label in ((1, "binary"), (0, "adaptive collapse")):
-            cuda.bench(boxes, 14, "robust", leaves, 30, 3.0, 2.0, 1)  # warm-up: pool, module load
-            r = cuda.bench(boxes, 14, "robust", leaves, 30, 3.0, 2.0, args.repeats)
+        for leaves, label in (("1", "binary"), ("adaptive", "adaptive collapse")):
+            config = native.cxx_config(module, Config(leaves=leaves))
+            module.bench(boxes, config, 1)  # warm-up: the pool, the module's first launches
+            r = module.bench(boxes, config, args.repeats)
             ms = statistics.median(r["milliseconds"])
-            bytes_ = model_bytes(n, r["batch_begin"], leaves != 1)
-            row = {"scene": name, "triangles": n, "tree": label, "median_ms": ms, "min_ms": min(r["milliseconds"]),
-                   "all_ms": r["milliseconds"], "iterations": r["iterations"], "model_bytes": bytes_,
-                   "model_gbs": bytes_ / (ms * 1e-3) / 1e9, "peak_device_bytes": r["peak_device_bytes"],
-                   "peak_bytes_per_triangle": r["peak_device_bytes"] / n}
-            if args.check_native and n <= 1_100_000:
-                config = dict(radius=14, ties="robust", max_leaf_size=leaves, morton_bits=30, c_t=3.0, c_i=2.0)
-                a = cuda.build(boxes, **config)
-                b = native.native_module().build(boxes, **config)
-                key = "prims" if leaves != 1 else "order"
-                row["same_tree_as_native"] = bool(all(np.array_equal(a[k], b[k]) for k in a
-                                                      if isinstance(a[k], np.ndarray)) and key in a)
-            report["runs"].append(row)
+            steps = [module.build(boxes, config)["timings_ms"] for _ in range(3)]
+            step_ms = {key: statistics.median(s[key] for s in steps) for key in steps[0]}
+            bytes_ = model_bytes(n, r["batch_begin"], leaves != "1")
             peak = report["peak_bandwidth_gbs"]
-            share = f"{100 * row['model_gbs'] / peak:.0f}% of peak" if peak > 0 else "peak unknown"
-            print(f"{name:>16} {n:>9} {label:>17}: {ms:8.3f} ms median ({row['min_ms']:.3f} min), "
+            row = {"scene": f"dragon_res2 x{copies}", "primitives": n, "tree": label, "median_ms": ms,
+                   "min_ms": min(r["milliseconds"]), "all_ms": r["milliseconds"], "step_ms": step_ms,
+                   "iterations": r["iterations"], "model_bytes": bytes_, "model_gbs": bytes_ / (ms * 1e-3) / 1e9,
+                   "bandwidth_floor_ms": bytes_ / (peak * 1e9) * 1e3 if peak > 0 else None,
+                   "peak_device_bytes": r["peak_device_bytes"],
+                   "device_bytes_per_primitive": r["peak_device_bytes"] / n}
+            if args.backend == "cuda" and n <= 1_100_000:
+                a = module.build(boxes, config)
+                b = native.native_module().build(boxes, native.cxx_config(native.native_module(), Config(leaves=leaves)))
+                row["same_tree_as_native"] = all(np.array_equal(a[k], b[k]) for k in a if isinstance(a[k], np.ndarray))
+            report["runs"].append(row)
+            share = f"{100 * row['model_gbs'] / peak:.0f}% of peak, floor {row['bandwidth_floor_ms']:.3f} ms" \
+                if peak > 0 else "peak unknown"
+            print(f"{row['scene']:>16} {n:>9} {label:>17}: {ms:8.3f} ms median ({row['min_ms']:.3f} min), "
                   f"{row['iterations']} iterations, {row['model_gbs']:7.1f} GB/s modelled ({share}), "
-                  f"{row['peak_bytes_per_triangle']:.0f} B/triangle peak"
+                  f"{row['device_bytes_per_primitive']:.0f} B/primitive peak"
                   + (f", same tree as native: {row['same_tree_as_native']}" if "same_tree_as_native" in row else ""),
                   flush=True)
+            print("      steps (ms): " + ", ".join(f"{k} {v:.3f}" for k, v in step_ms.items()), flush=True)
             args.json.write_text(json.dumps(report, indent=2) + "\n")  # after every row: a cut-off run keeps its numbers
 
 

@@ -3,11 +3,18 @@
 // tests/test_native.py compares with the reference's tree.
 //
 //     ploc_example scene.npy [radius] [leaves: 1 | adaptive | k] [ties: robust | paper]
+//     ploc_example --digests [--radii=1,14,300,800] scene.npy ...
+//     ploc_example --limits
 //
 // Without arguments it builds a small grid of boxes and checks the tree's basic invariants
-// (the ctest).
+// (the ctest). --digests prints one line per scene, radius, tie rule and leaves (1, adaptive):
+// "scene r ties leaves nodes fnv1a", the same lines from either backend for the same trees
+// (gpu/cuda/device_check.sh compares the CUDA program's with the native one's). --limits checks
+// that the primitive-count guard (config.h: kMaxPrimitives) refuses one primitive too many
+// before reading or allocating anything.
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
@@ -65,23 +72,92 @@ uint64_t fnv1a(uint64_t h, const void* data, size_t bytes) {
   return h;
 }
 
+// FNV-1a over the canonical arrays, in tests/test_native.py's order.
+uint64_t digest(const ploc::Bvh& bvh, size_t n) {
+  const size_t m = bvh.node_count();
+  uint64_t h = 1469598103934665603ull;
+  h = fnv1a(h, bvh.lo.data(), 3 * m * sizeof(float));
+  h = fnv1a(h, bvh.hi.data(), 3 * m * sizeof(float));
+  h = fnv1a(h, bvh.left.data(), m * sizeof(int32_t));
+  h = fnv1a(h, bvh.right.data(), m * sizeof(int32_t));
+  h = fnv1a(h, bvh.first.data(), m * sizeof(int32_t));
+  h = fnv1a(h, bvh.count.data(), m * sizeof(int32_t));
+  h = fnv1a(h, bvh.prims.data(), n * sizeof(int32_t));
+  return h;
+}
+
+std::string base_name(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  const std::string file = slash == std::string::npos ? path : path.substr(slash + 1);
+  return file.substr(0, file.rfind('.'));
+}
+
+int digests(int argc, char** argv) {
+  std::vector<int> radii{1, 14, 300, 800};
+  int first = 2;
+  if (argc > 2 && std::strncmp(argv[2], "--radii=", 8) == 0) {
+    radii.clear();
+    for (const char* p = argv[2] + 8; *p;) {
+      char* end = nullptr;
+      radii.push_back(static_cast<int>(std::strtol(p, &end, 10)));
+      p = *end == ',' ? end + 1 : end;
+    }
+    first = 3;
+  }
+  for (int a = first; a < argc; ++a) {
+    const std::vector<float> boxes = read_npy_boxes(argv[a]);
+    const size_t n = boxes.size() / 6;
+    for (int r : radii)
+      for (ploc::Ties ties : {ploc::Ties::robust, ploc::Ties::paper})
+        for (int32_t leaves : {1, ploc::Config::kAdaptive}) {
+          ploc::Config config;
+          config.radius = r;
+          config.ties = ties;
+          config.leaves = leaves;
+          const ploc::Bvh bvh = ploc::build(boxes.data(), n, config);
+          std::printf("%s %d %s %s %zu %016llx\n", base_name(argv[a]).c_str(), r, ploc::to_string(ties),
+                      ploc::leaves_to_string(leaves).c_str(), bvh.node_count(),
+                      static_cast<unsigned long long>(digest(bvh, n)));
+          std::fflush(stdout);  // a fault in the next build keeps this line
+        }
+  }
+  return 0;
+}
+
+// The guard must refuse before touching the boxes: one box of storage stands for kMaxPrimitives + 1.
+int limits() {
+  const float one_box[6] = {0, 0, 0, 1, 1, 1};
+  for (size_t n : {size_t(0), ploc::kMaxPrimitives + 1, size_t(1) << 31}) {
+    try {
+      ploc::build(one_box, n, ploc::Config{});
+      std::fprintf(stderr, "%zu primitives were accepted\n", n);
+      return 1;
+    } catch (const std::invalid_argument& e) {
+      std::printf("%zu refused: %s\n", n, e.what());
+    }
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
+    if (argc > 1 && std::string(argv[1]) == "--digests") return digests(argc, argv);
+    if (argc > 1 && std::string(argv[1]) == "--limits") return limits();
     std::vector<float> boxes;
     ploc::Config config;
     if (argc > 1) {
       boxes = read_npy_boxes(argv[1]);
       if (argc > 2) config.radius = std::stoi(argv[2]);
-      if (argc > 3) config.max_leaf_size = std::string(argv[3]) == "adaptive" ? ploc::Config::kAdaptive : std::stoi(argv[3]);
-      if (argc > 4) config.ties = std::string(argv[4]) == "paper" ? ploc::Ties::paper : ploc::Ties::robust;
+      if (argc > 3) config.leaves = ploc::parse_leaves(argv[3]);
+      if (argc > 4) config.ties = ploc::parse<ploc::Ties>(argv[4]);
     } else {
       for (int i = 0; i < 1000; ++i) {  // a 10 x 10 x 10 grid of unit boxes
         const float x = float(i % 10), y = float(i / 10 % 10), z = float(i / 100);
         boxes.insert(boxes.end(), {x, y, z, x + 0.5f, y + 0.5f, z + 0.5f});
       }
-      config.max_leaf_size = ploc::Config::kAdaptive;
+      config.leaves = ploc::Config::kAdaptive;
     }
     const size_t n = boxes.size() / 6;
     const ploc::Bvh bvh = ploc::build(boxes.data(), n, config);
@@ -99,14 +175,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "leaves list %zu primitives, expected %zu\n", listed, n);
       return 1;
     }
-    uint64_t h = 1469598103934665603ull;
-    h = fnv1a(h, bvh.lo.data(), 3 * m * sizeof(float));
-    h = fnv1a(h, bvh.hi.data(), 3 * m * sizeof(float));
-    h = fnv1a(h, bvh.left.data(), m * sizeof(int32_t));
-    h = fnv1a(h, bvh.right.data(), m * sizeof(int32_t));
-    h = fnv1a(h, bvh.first.data(), m * sizeof(int32_t));
-    h = fnv1a(h, bvh.count.data(), m * sizeof(int32_t));
-    h = fnv1a(h, bvh.prims.data(), n * sizeof(int32_t));
+    const uint64_t h = digest(bvh, n);
     std::printf("backend %s\nprimitives %zu\nnodes %zu\nleaves %zu\nfnv1a %016llx\n", ploc::backend_name(), n, m,
                 leaves, static_cast<unsigned long long>(h));
     return 0;

@@ -3,6 +3,7 @@
 // steps are the reference's (reference/sequential.py); each lives in include/ploc/device/.
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <sstream>
 #include <string>
@@ -20,7 +21,7 @@
 #include "ploc/device/iterate_cuda.cuh"
 #endif
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -90,15 +91,9 @@ Context& context() {
 #endif
 }
 
-struct DeviceBuild {
-  BinaryTree binary;
-  Bvh bvh;
-  int32_t iterations = 0, frame_exponent = 0;
-  Timings timings;
-};
-
 // The whole build from boxes already in the backend's memory; the trees end on the host unless
 // `keep_on_device`, which the benchmark uses to time the device work alone.
+// With Policy::stage_timings each step's time goes to out->timings under its steps.py name.
 void run(Context& ctx, const float* boxes, int32_t n, float largest, const Config& config, const Policy& policy,
          Trace* trace, const Progress& progress, BuildOutput* out, bool download_trees = true) {
   const int32_t m = 2 * n - 1;
@@ -106,6 +101,10 @@ void run(Context& ctx, const float* boxes, int32_t n, float largest, const Confi
     if (policy.stage_timings) ctx.synchronize(what);
     return Clock::now();
   };
+  const auto elapsed = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
+  Timings* timings = policy.stage_timings ? &out->timings : nullptr;
   auto t0 = Clock::now();
   const int32_t exponent = frame_exponent(largest);
   const float s = frame_scale(exponent);
@@ -119,22 +118,27 @@ void run(Context& ctx, const float* boxes, int32_t n, float largest, const Confi
     download(ctx, trace->codes.data(), codes.data(), n);
   }
   DeviceArray<int32_t> order(n, ctx, "sorted primitive order");
-  auto t1 = stage("computing Morton codes");
+  auto t1 = stage("morton_codes");
   sort_by_code(ctx, codes.data(), order.data(), n, config.morton_bits);
   codes = DeviceArray<uint64_t>();
-  auto t2 = stage("sorting by Morton code");
 
   DeviceArray<float> lo(3 * static_cast<int64_t>(m), ctx, "node boxes"), hi(3 * static_cast<int64_t>(m), ctx, "node boxes");
   DeviceArray<int32_t> left(m, ctx, "node children"), right(m, ctx, "node children");
   const NodeArrays nodes{lo.data(), hi.data(), left.data(), right.data()};
-  const ClusteringResult clustering = cluster(ctx, n, boxes, order.data(), s, config, policy, nodes, trace, progress);
-  auto t3 = stage("clustering");
+  DeviceArray<Cluster> side_a(n, ctx, "clusters"), side_b(n, ctx, "clusters");
+  first_clusters(ctx, n, boxes, order.data(), nodes, side_a.data());
+  auto t2 = stage("sort");
+  const IterationsResult iterations =
+      iterate(ctx, n, s, config, policy, nodes, side_a.data(), side_b.data(), trace, progress, timings);
+  side_a = DeviceArray<Cluster>();  // the collapse needs the memory more
+  side_b = DeviceArray<Cluster>();
+  auto t3 = stage("nearest_neighbours, mutual_merges, compaction");
   if (config.collapses()) {
-    collapse(ctx, n, nodes, order.data(), s, config, clustering.batch_begin, download_trees ? &out->bvh : nullptr,
+    collapse(ctx, n, nodes, order.data(), s, config, iterations.batch_begin, download_trees ? &out->bvh : nullptr,
              trace);
     out->collapsed = true;
   }
-  auto t4 = stage("collapsing");
+  auto t4 = stage("collapse");
   if (download_trees) {
     out->binary.lo = lo.to_host();
     out->binary.hi = hi.to_host();
@@ -144,25 +148,32 @@ void run(Context& ctx, const float* boxes, int32_t n, float largest, const Confi
   } else {
     ctx.synchronize("building");
   }
-  out->iterations = clustering.iterations;
-  out->batch_begin = clustering.batch_begin;
+  out->iterations = iterations.iterations;
+  out->batch_begin = iterations.batch_begin;
   out->frame_exponent = exponent;
-  auto t5 = Clock::now();
-  out->timings.morton = std::chrono::duration<double, std::milli>(t1 - t0).count();
-  out->timings.sort = std::chrono::duration<double, std::milli>(t2 - t1).count();
-  out->timings.clustering = std::chrono::duration<double, std::milli>(t3 - t2).count();
-  out->timings.collapse = std::chrono::duration<double, std::milli>(t4 - t3).count();
-  out->timings.download = std::chrono::duration<double, std::milli>(t5 - t4).count();
+  if (timings) {
+    timings->morton_codes = elapsed(t0, t1);
+    timings->sort = elapsed(t1, t2);
+    timings->collapse = config.collapses() ? elapsed(t3, t4) : 0.0;
+  }
+}
+
+// The primitive count's limits, before anything is read or allocated (config.h: kMaxPrimitives).
+void check_count(size_t n) {
+  if (n == 0) throw std::invalid_argument("no primitives (shape (0, 2, 3))");
+  if (n > kMaxPrimitives)
+    throw std::invalid_argument("too many primitives: " + std::to_string(n) + " > " + std::to_string(kMaxPrimitives) +
+                                " (2^30 - 1: node ids are int32)");
 }
 
 // Rejects bad input before any build pass runs; returns the largest coordinate magnitude.
 float check_input(Context& ctx, const float* device_boxes, const float* host_boxes, size_t n) {
-  if (n == 0) throw std::invalid_argument("no primitives (shape (0, 2, 3))");
-  if (n >= (size_t(1) << 30)) throw std::invalid_argument("at most 2^30 - 1 primitives (node ids are int32)");
+  check_count(n);
   const int64_t count = static_cast<int64_t>(n);
   const InputSummary summary = thrust::transform_reduce(
       ctx.exec(), thrust::counting_iterator<int64_t>(0), thrust::counting_iterator<int64_t>(count),
       SummariseBox{device_boxes, count}, InputSummary{count, 0.0f}, CombineSummaries{});
+  ctx.launched("boxes: input check");
   if (summary.first_bad < count)
     throw std::invalid_argument(describe_bad_primitive(host_boxes + 6 * summary.first_bad, summary.first_bad));
   return summary.largest;
@@ -186,26 +197,49 @@ int32_t clamped_radius(const Config& config, size_t n) {
   return static_cast<int32_t>(std::min<int64_t>(config.radius, std::max<int64_t>(1, int64_t(n) - 1)));
 }
 
+// Policy::sync_check, or PLOC_CUDA_SYNC_CHECK=1 in the environment (any other value but 0 or
+// empty is an error, so a typo does not silently run without the checks).
+bool sync_check_requested(const Policy& policy) {
+  const char* env = std::getenv("PLOC_CUDA_SYNC_CHECK");
+  if (!env || !*env || std::strcmp(env, "0") == 0) return policy.sync_check;
+  if (std::strcmp(env, "1") == 0) return true;
+  throw std::invalid_argument(std::string("PLOC_CUDA_SYNC_CHECK must be 0 or 1, got '") + env + "'");
+}
+
+// Context settings of one build, restored on every exit path.
+struct BuildScope {
+  Context& ctx;
+  BuildScope(Context& c, const Policy& policy) : ctx(c) {
+    ctx.limit_bytes = policy.memory_limit_bytes;
+    ctx.parallel_threshold = policy.parallel_threshold;
+    ctx.sync_check = sync_check_requested(policy);
+  }
+  ~BuildScope() {
+    ctx.limit_bytes = 0;
+    ctx.sync_check = false;
+  }
+};
+
 }  // namespace
 
 BuildOutput build_full(const float* boxes, size_t n, const Config& config, const Policy& policy, Trace* trace,
                        const Progress& progress) {
   check(config);
+  check_count(n);
   auto start = Clock::now();
   Context& ctx = context();
   const size_t peak_before = ctx.peak_bytes;
   ctx.peak_bytes = ctx.live_bytes;
-  struct Limit {  // the policy's cap for this build only, lifted on every exit path
-    Context& ctx;
-    ~Limit() { ctx.limit_bytes = 0; }
-  } limit{ctx};
-  ctx.limit_bytes = policy.memory_limit_bytes;
-  ctx.parallel_threshold = policy.parallel_threshold;
+  const BuildScope scope(ctx, policy);
   BuildOutput out;
   {
-    if (n == 0) throw std::invalid_argument("no primitives (shape (0, 2, 3))");
+    const auto boxes_start = Clock::now();
     Input input(ctx, boxes, n);
     const float largest = check_input(ctx, input.boxes, boxes, n);
+    if (policy.stage_timings) {
+      ctx.synchronize("boxes");
+      out.timings.boxes = ms_since(boxes_start);
+    }
     Config run_config = config;
     run_config.radius = clamped_radius(config, n);
     run(ctx, input.boxes, static_cast<int32_t>(n), largest, run_config, policy, trace, progress, &out);
@@ -248,4 +282,4 @@ const char* backend_name() { return kBackend; }
 
 size_t working_memory_bytes() { return context().live_bytes; }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

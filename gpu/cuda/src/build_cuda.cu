@@ -9,7 +9,7 @@
 #include "build.inl"
 #include "trace_rays.inl"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 std::string unavailable_reason() {
   int count = 0;
@@ -54,9 +54,10 @@ double device_bandwidth_gbs() {
 
 BenchResult bench(const float* boxes, size_t n, const Config& config, int repeats, const Policy& policy) {
   check(config);
+  check_count(n);
   Context& ctx = context();
+  const BuildScope scope(ctx, policy);
   BenchResult result;
-  if (n == 0) throw std::invalid_argument("no primitives (shape (0, 2, 3))");
   Input input(ctx, boxes, n);
   const float largest = check_input(ctx, input.boxes, boxes, n);
   Config run_config = config;
@@ -91,4 +92,4 @@ BenchResult bench(const float* boxes, size_t n, const Config& config, int repeat
   return result;
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

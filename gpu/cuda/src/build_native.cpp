@@ -3,7 +3,7 @@
 #include "build.inl"
 #include "trace_rays.inl"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 std::string unavailable_reason() { return ""; }
 
@@ -25,4 +25,4 @@ BenchResult bench(const float* boxes, size_t n, const Config& config, int repeat
 std::string device_description() { return "CPU (Thrust OpenMP backend)"; }
 double device_bandwidth_gbs() { return 0.0; }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

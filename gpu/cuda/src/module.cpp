@@ -47,48 +47,18 @@ nb::object copy_to_numpy(const T* src, size_t n) {
   return to_numpy(std::move(a), {n});
 }
 
-ploc::Config make_config(int radius, const std::string& ties, int max_leaf_size, int morton_bits, double c_t,
-                         double c_i, int grow_warmup = 0, bool morton_extended = false,
-                         const std::string& morton_axes = "all") {
-  ploc::Config c;
-  c.grow_warmup = grow_warmup;
-  c.morton_extended = morton_extended;
-  if (morton_axes == "nonflat")
-    c.morton_nonflat = true;
-  else if (morton_axes != "all")
-    throw std::invalid_argument("morton_axes must be one of all, nonflat, got '" + morton_axes + "'");
-  c.radius = radius;
-  if (ties == "robust")
-    c.ties = ploc::Ties::robust;
-  else if (ties == "paper")
-    c.ties = ploc::Ties::paper;
-  else
-    throw std::invalid_argument("ties must be one of robust, paper, got '" + ties + "'");
-  c.max_leaf_size = max_leaf_size;
-  c.morton_bits = morton_bits;
-  c.c_t = static_cast<float>(c_t);  // rounds to nearest, as np.float32(config.c_t) does
-  c.c_i = static_cast<float>(c_i);
-  ploc::check(c);
-  return c;
-}
-
 using Boxes = nb::ndarray<const float, nb::shape<-1, 2, 3>, nb::c_contig, nb::device::cpu>;
 template <class T>
 using Column = nb::ndarray<const T, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Rows3 = nb::ndarray<const float, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
 using Triangles = nb::ndarray<const float, nb::shape<-1, 3, 3>, nb::c_contig, nb::device::cpu>;
 
-nb::dict build(Boxes boxes, int radius, const std::string& ties, int max_leaf_size, int morton_bits, double c_t,
-               double c_i, bool record, nb::object progress, int search_tile, bool window_search,
-               size_t memory_limit, int64_t parallel_threshold, int grow_warmup, bool morton_extended,
-               const std::string& morton_axes) {
-  const ploc::Config config =
-      make_config(radius, ties, max_leaf_size, morton_bits, c_t, c_i, grow_warmup, morton_extended, morton_axes);
-  ploc::Policy policy;
-  policy.search_tile = search_tile;
-  policy.window_search = window_search;
-  policy.memory_limit_bytes = memory_limit;
-  if (parallel_threshold >= 0) policy.parallel_threshold = parallel_threshold;
+// `policy` None is the default Policy (a default argument holding a bound instance would outlive
+// the interpreter's clean-up, which nanobind reports as a leak).
+nb::dict build(Boxes boxes, const ploc::Config& config, const ploc::Policy* policy_or_none, bool record,
+               nb::object progress) {
+  ploc::check(config);
+  const ploc::Policy policy = policy_or_none ? *policy_or_none : ploc::Policy{};
   const size_t n = boxes.shape(0);
   ploc::Trace trace;
   ploc::Progress report;
@@ -124,12 +94,7 @@ nb::dict build(Boxes boxes, int radius, const std::string& ties, int max_leaf_si
   d["peak_device_bytes"] = out.peak_device_bytes;
   d["batch_begin"] = out.batch_begin;
   nb::dict t;
-  t["morton"] = out.timings.morton;
-  t["sort"] = out.timings.sort;
-  t["clustering"] = out.timings.clustering;
-  t["collapse"] = out.timings.collapse;
-  t["download"] = out.timings.download;
-  t["total"] = out.timings.total;
+  out.timings.visit([&](const char* step, double ms) { t[step] = ms; });
   d["timings_ms"] = t;
   if (record) {
     nb::dict r;
@@ -179,11 +144,8 @@ nb::dict trace_rays(Rows3 lo, Rows3 hi, Column<int32_t> left, Column<int32_t> ri
   return d;
 }
 
-nb::dict bench(Boxes boxes, int radius, const std::string& ties, int max_leaf_size, int morton_bits, double c_t,
-               double c_i, int repeats, int64_t parallel_threshold) {
-  const ploc::Config config = make_config(radius, ties, max_leaf_size, morton_bits, c_t, c_i);
-  ploc::Policy policy;
-  if (parallel_threshold >= 0) policy.parallel_threshold = parallel_threshold;
+nb::dict bench(Boxes boxes, const ploc::Config& config, int repeats, const ploc::Policy* policy_or_none) {
+  const ploc::Policy policy = policy_or_none ? *policy_or_none : ploc::Policy{};
   ploc::BenchResult r;
   {
     nb::gil_scoped_release released;
@@ -195,6 +157,55 @@ nb::dict bench(Boxes boxes, int radius, const std::string& ties, int max_leaf_si
   d["iterations"] = r.iterations;
   d["batch_begin"] = r.batch_begin;
   return d;
+}
+
+// ploc::Config as one Python class whose attributes are ploc.reference.spec.config.Config's,
+// spelled as Python spells them (enum values as strings, leaves "adaptive" or a size): the
+// wrapper copies a Config field by field (native.py, cxx_config), so a field either side lacks
+// fails there by name. FIELDS lists them in the dataclass's order.
+template <class Enum>
+void enum_field(nb::class_<ploc::Config>& c, const char* name, Enum ploc::Config::*field) {
+  c.def_prop_rw(
+      name, [field](const ploc::Config& self) { return std::string(ploc::to_string(self.*field)); },
+      [field](ploc::Config& self, const std::string& text) { self.*field = ploc::parse<Enum>(text); });
+}
+
+void bind_config(nb::module_& m) {
+  nb::class_<ploc::Config> config(m, "Config", "ploc::Config: the fields of ploc.reference.spec.config.Config");
+  config.def(nb::init<>())
+      .def_rw("radius", &ploc::Config::radius)
+      .def_prop_rw(
+          "leaves", [](const ploc::Config& c) { return ploc::leaves_to_string(c.leaves); },
+          [](ploc::Config& c, nb::handle value) { c.leaves = ploc::parse_leaves(nb::cast<std::string>(nb::str(value))); })
+      .def_rw("morton_bits", &ploc::Config::morton_bits)
+      .def_rw("c_t", &ploc::Config::c_t)  // float32, rounded to nearest as np.float32(config.c_t)
+      .def_rw("c_i", &ploc::Config::c_i)
+      .def_rw("morton_extended", &ploc::Config::morton_extended)
+      .def("check", [](const ploc::Config& c) { ploc::check(c); }, "ValueError where config.py would raise")
+      .def("__repr__", [](const ploc::Config& c) {
+        return "Config(radius=" + std::to_string(c.radius) + ", ties='" + ploc::to_string(c.ties) + "', leaves='" +
+               ploc::leaves_to_string(c.leaves) + "', morton_bits=" + std::to_string(c.morton_bits) +
+               ", c_t=" + std::to_string(c.c_t) + ", c_i=" + std::to_string(c.c_i) + ", radius_schedule='" +
+               ploc::to_string(c.radius_schedule) + "', morton_extended=" + (c.morton_extended ? "True" : "False") +
+               ", morton_axes='" + ploc::to_string(c.morton_axes) + "')";
+      });
+  enum_field(config, "ties", &ploc::Config::ties);
+  enum_field(config, "radius_schedule", &ploc::Config::radius_schedule);
+  enum_field(config, "morton_axes", &ploc::Config::morton_axes);
+  config.attr("FIELDS") = nb::make_tuple("radius", "ties", "leaves", "morton_bits", "c_t", "c_i", "radius_schedule",
+                                         "morton_extended", "morton_axes");
+  m.attr("GROW_WARMUP") = ploc::kGrowWarmup;
+  m.attr("MAX_PRIMITIVES") = ploc::kMaxPrimitives;
+
+  nb::class_<ploc::Policy>(m, "Policy", "ploc::Policy: speed only, no value changes a bit of the tree")
+      .def(nb::init<>())
+      .def_rw("search_tile", &ploc::Policy::search_tile)
+      .def_rw("window_search", &ploc::Policy::window_search)
+      .def_rw("iterations_per_sync", &ploc::Policy::iterations_per_sync)
+      .def_rw("stage_timings", &ploc::Policy::stage_timings)
+      .def_rw("parallel_threshold", &ploc::Policy::parallel_threshold)
+      .def_rw("memory_limit_bytes", &ploc::Policy::memory_limit_bytes)
+      .def_rw("sync_check", &ploc::Policy::sync_check);
 }
 
 }  // namespace
@@ -210,19 +221,18 @@ NB_MODULE(PLOC_MODULE, m) {
     }
   });
   m.attr("backend") = ploc::backend_name();
+  bind_config(m);
   m.def("unavailable_reason", &ploc::unavailable_reason,
         "'' when this backend can run here, else why not (e.g. no CUDA device)");
   m.def("device_description", &ploc::device_description);
   m.def("working_memory_bytes", &ploc::working_memory_bytes,
         "bytes this thread's builds hold now (0 between builds, also after a failed one)");
   m.def("device_bandwidth_gbs", &ploc::device_bandwidth_gbs);
-  m.def("build", &build, "boxes"_a, "radius"_a, "ties"_a, "max_leaf_size"_a, "morton_bits"_a, "c_t"_a, "c_i"_a,
-        "record"_a = false, "progress"_a = nb::none(), "search_tile"_a = 256, "window_search"_a = true, "memory_limit"_a = 0,
-        "parallel_threshold"_a = -1, "grow_warmup"_a = 0, "morton_extended"_a = false, "morton_axes"_a = "all",
-        "Build the BVH of (N, 2, 3) float32 boxes; max_leaf_size 1 = binary, 0 = adaptive, k = fixed cap.");
+  m.def("build", &build, "boxes"_a, "config"_a, nb::arg("policy").none() = nb::none(), "record"_a = false,
+        "progress"_a = nb::none(), "Build the BVH of (N, 2, 3) float32 boxes with one Config and one Policy.");
   m.def("trace_rays", &trace_rays, "lo"_a, "hi"_a, "left"_a, "right"_a, "first"_a, "count"_a, "prims"_a,
         "triangles"_a, "origins"_a, "directions"_a, "t_max"_a,
         "Closest hits of rays against a canonical BVH over (N, 3, 3) triangles (watertight test).");
-  m.def("bench", &bench, "boxes"_a, "radius"_a, "ties"_a, "max_leaf_size"_a, "morton_bits"_a, "c_t"_a, "c_i"_a,
-        "repeats"_a, "parallel_threshold"_a = -1, "Time `repeats` builds (device events on CUDA, trees left on the device).");
+  m.def("bench", &bench, "boxes"_a, "config"_a, "repeats"_a, nb::arg("policy").none() = nb::none(),
+        "Time `repeats` builds (device events on CUDA, trees left on the device).");
 }

@@ -6,7 +6,7 @@
 #include "ploc/device/context.h"
 #include "ploc/device/traverse.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 namespace {
 
 // Input arrays in the backend's memory: the host array itself on the native backend (no copy),
@@ -48,7 +48,7 @@ Hits trace_rays(const BvhView& bvh, const float* triangles, size_t triangle_coun
   DeviceArray<int32_t> prim(ray_count, ctx, "hit primitives"), visits(ray_count, ctx, "node visits"),
       tests(ray_count, ctx, "triangle tests");
   // A ray costs about a hundred box tests: weigh it so for the native threshold.
-  for_each_index(ctx, 0, static_cast<int64_t>(ray_count),
+  for_each_index(ctx, "tracing rays", 0, static_cast<int64_t>(ray_count),
                  TraverseRays{lo.ptr, hi.ptr, left.ptr, right.ptr, first.ptr, count.ptr, prims.ptr, tris.ptr, org.ptr,
                               dir.ptr, t_max, pad, t.data(), prim.data(), visits.data(), tests.data()},
                  64, static_cast<int64_t>(ray_count) * 100);
@@ -65,4 +65,4 @@ Hits trace_rays(const BvhView& bvh, const float* triangles, size_t triangle_coun
   return hits;
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

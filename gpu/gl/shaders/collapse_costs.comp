@@ -1,8 +1,8 @@
 #version 430
 // Step 5b, subtree collapsing, bottom-up: the nodes one PLOC iteration created (one batch, a
 // contiguous id range) have their children in earlier batches or among the primitives' leaves,
-// so the host dispatches the batches in creation order. collapse._decide, operation for
-// operation:
+// so the host dispatches the batches in creation order. collapse.collapse_decision, operation
+// for operation:
 //   cost_leaf = (c_I · SA) · n,  cost_interior = ((c_T · SA) + C(left)) + C(right)
 //   collapsible = n <= k (fixed leaf size k) or cost_leaf < cost_interior (adaptive)
 #include "common.glsl"
@@ -14,9 +14,9 @@ layout(std430, binding = 2) buffer Nodes { CollapseNode nodes[]; };
 layout(std430, binding = 3) readonly buffer BatchRange { uint batch_range[]; };
 
 uniform uint batch;
-uniform uint c_t_bits;
-uniform uint c_i_bits;
-uniform uint max_leaf;  // 0: adaptive
+uniform float c_t;   // Config.c_t, c_i as float32 (uniforms.py)
+uniform float c_i;
+uniform int leaves;  // Config.leaves: LEAVES_ADAPTIVE, or k >= 1 the maximum leaf size
 
 void main() {
     uint t = gl_GlobalInvocationID.x;
@@ -26,9 +26,9 @@ void main() {
     CollapseNode node = nodes[v];
     node.primitives = nodes[l].primitives + nodes[r].primitives;
     float area = node.area;
-    precise float cost_leaf = (uintBitsToFloat(c_i_bits) * area) * float(node.primitives);
-    precise float cost_interior = ((uintBitsToFloat(c_t_bits) * area) + nodes[l].cost) + nodes[r].cost;
-    bool collapsible = max_leaf != 0u ? node.primitives <= max_leaf : cost_leaf < cost_interior;
+    precise float cost_leaf = (c_i * area) * float(node.primitives);
+    precise float cost_interior = ((c_t * area) + nodes[l].cost) + nodes[r].cost;
+    bool collapsible = leaves != LEAVES_ADAPTIVE ? node.primitives <= uint(leaves) : cost_leaf < cost_interior;
     node.cost_leaf = cost_leaf;
     node.cost_interior = cost_interior;
     node.collapsible = collapsible ? 1u : 0u;

@@ -13,7 +13,7 @@ layout(std430, binding = 2) writeonly buffer Nodes { CollapseNode nodes[]; };
 
 uniform uint m;
 uniform uint scale_bits;  // s = 2^-E
-uniform uint c_i_bits;
+uniform float c_i;  // Config.c_i as float32 (uniforms.py)
 
 void main() {
     uint v = gl_GlobalInvocationID.x;
@@ -24,7 +24,7 @@ void main() {
     CollapseNode node;
     node.area = surface_area(lo, hi);
     bool primitive = children[2u * v] < 0;
-    precise float cost_leaf = (uintBitsToFloat(c_i_bits) * node.area) * 1.0;
+    precise float cost_leaf = (c_i * node.area) * 1.0;
     node.primitives = primitive ? 1u : 0u;
     node.cost_leaf = primitive ? cost_leaf : 0.0;
     node.cost_interior = uintBitsToFloat(0x7F800000u);

@@ -10,7 +10,7 @@
 
 // The state buffer: counters that stay on the GPU between dispatches (uint words).
 #define S_ABS_BITS      0       // max |coordinate| as float bits (atomicMax)
-#define S_EXPONENT      1       // E of the normalised frame, written by centroids.comp
+#define S_EXPONENT      1       // E of the normalised frame, written by boxes_centroids.comp
 #define S_CENTROID_LO   2       // 3 words: ordered bits of the smallest centroid per axis
 #define S_CENTROID_HI   5       // 3 words: ordered bits of the largest centroid per axis
 #define S_COUNT         8       // 2 words: cluster count, by iteration parity

@@ -1,6 +1,8 @@
 #version 430
-// Steps 4b and 4c, mutual merges and compaction (scan level 3): each workgroup scans its flags
-// again and adds its scanned block offset. A merging slot i creates node next_free + rank with
+// The pass mutual_merges+compaction, steps 4b and 4c fused (sequential.mutual_merges and
+// sequential.compaction; CUDA's mutual_merge_and_compaction), scan level 3 of
+// mutual_merges.comp and mutual_merges_scan.comp: each workgroup scans its flags again and adds
+// its scanned block offset. A merging slot i creates node next_free + rank with
 // children (cluster i, cluster nn(i)) and the union boxes (input coordinates for the tree, the
 // normalised frame for the next search); every kept slot moves its cluster, or the new node, to
 // its scanned position in the next, shorter cluster array, so the order is preserved:
@@ -25,7 +27,7 @@ layout(std430, binding = 7) writeonly buffer Record { int record[]; };  // new_n
 #endif
 
 uniform uint parity;
-#include "merge_flags.glsl"
+#include "mutual_merges.glsl"
 
 vec3 node_lo(int v) { return vec3(node_boxes[6 * v], node_boxes[6 * v + 1], node_boxes[6 * v + 2]); }
 vec3 node_hi(int v) { return vec3(node_boxes[6 * v + 3], node_boxes[6 * v + 4], node_boxes[6 * v + 5]); }

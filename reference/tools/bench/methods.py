@@ -8,6 +8,9 @@
   reference's tree, and the bench checks the digest.
   The sequential specification is pure Python: only on scenes up to SEQUENTIAL_LIMIT.
 - The baselines: LBVH, full-sweep SAH and (up to EXACT_LIMIT primitives) exact clustering.
+- The PLOC paper's other competitors and PLOC's successor, each at its paper's preset, with
+  adaptive leaves as in the paper's comparison (PAPER_BASELINES): HLBVH, ATRBVH, AAC-fast,
+  AAC-HQ, and H-PLOC (numpy) at r = 8 and at PLOC's r = 14.
 - Embree at low, medium and high quality: its own build time (the scene commit), and for low and
   medium the SAH and ray cost of its binary tree from rtcBuildBVH (embree.py says why not high).
 """
@@ -24,12 +27,16 @@ LEAVES = ("1", "adaptive")
 EXACT_LIMIT = 7_000
 SEQUENTIAL_LIMIT = 5_000
 QUICK_RADII = (1, 14)
+# (registry name, row label, radius or None): the paper's comparison beside PLOC (adaptive leaves).
+PAPER_BASELINES = (("hlbvh", "HLBVH", None), ("atrbvh", "ATRBVH", None), ("aac-fast", "AAC-fast", None),
+                   ("aac-hq", "AAC-HQ", None), ("hploc", "H-PLOC r=8", 8), ("hploc", "H-PLOC r=14", 14))
 
 
 @dataclass(frozen=True)
 class Method:
     name: str                 # the row label, e.g. "PLOC r=14", "PLOC grow r=14", "LBVH", "Embree medium"
-    family: str               # ploc, ploc-grow, ploc-extended, execution, lbvh, sweep, exact, embree
+    family: str               # ploc, ploc-grow, ploc-extended, execution, lbvh, sweep, exact, embree,
+                              # hlbvh, atrbvh, aac-fast, aac-hq, hploc
     leaves: str | None        # the leaf policy (None: Embree's own, leaves <= 8 by its SAH)
     impl: str | None = None   # registry name (None for Embree)
     config: Config | None = None
@@ -78,6 +85,11 @@ def method_list(quick: bool = False, radii=None, sah: tuple[float, float] = (3.0
     for impl, label, limit in (("lbvh", "LBVH", None), ("sweep", "Sweep SAH", None), ("exact", "Exact clustering", EXACT_LIMIT)):
         for leaves in LEAVES:
             methods.append(Method(label, impl, leaves, impl, base.replace(leaves=leaves), limit=limit))
+    for impl, label, radius in PAPER_BASELINES:
+        if quick and radius not in (None, 8):
+            continue
+        cfg = base.replace(leaves="adaptive", radius=radius or base.radius)
+        methods.append(Method(label, impl, "adaptive", impl, cfg))
     from ploc.reference.tools.embree import unavailable
 
     if unavailable() is None:

@@ -26,6 +26,11 @@ STYLE = {  # family -> (marker, colour, label)
     "sweep": ("*", "tab:red", "full-sweep SAH"),
     "exact": ("P", "black", "exact clustering"),
     "embree": ("s", "tab:brown", "Embree (its own build; tree via rtcBuildBVH)"),
+    "hlbvh": ("v", "tab:olive", "HLBVH"),
+    "atrbvh": ("<", "tab:pink", "ATRBVH"),
+    "aac-fast": (">", "tab:gray", "AAC-fast"),
+    "aac-hq": ("d", "darkgoldenrod", "AAC-HQ"),
+    "hploc": ("H", "navy", "H-PLOC"),
 }
 
 

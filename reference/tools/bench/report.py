@@ -115,7 +115,10 @@ def _md_row(cells) -> str:
 def markdown(rows: list[dict], machine: dict, families=None) -> str:
     """Markdown tables for the docs: one per scene, every measured row of the chosen families
     (default: all), the same columns as the terminal table."""
-    lines = [f"Measured on {caption(machine)}.", ""]
+    from ploc.reference.tools.bench import paper
+
+    lines = [f"Measured on {caption(machine)}.", "", "The paper's comparison (bench/paper.py):", "",
+             paper.markdown(rows), "All rows:", ""]
     header = ["method", "leaves", "build ms", "SAH", "visits/ray", "tests/ray", "window err",
               "image 8 spp ms", "image 128 spp ms"]
     for scene in dict.fromkeys(r["scene"] for r in rows):

@@ -10,6 +10,7 @@ SceneError naming the file and the line or primitive, and never reaches a builde
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,7 @@ REPO_ROOT = Path(__file__).resolve().parents[3]
 
 
 SHARED_PREFIX = "shared:"
+SHARED_NAME = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,200}")
 
 
 def load_scene(spec: str | os.PathLike) -> Scene:
@@ -44,6 +46,10 @@ def load_scene(spec: str | os.PathLike) -> Scene:
 
 def shared_scene_path(name: str) -> Path:
     """The file of shared scene `name` (e.g. "bunny"); SceneError naming what exists if absent."""
+    # A name, not a path: `shared:../x` or `shared:/etc/x` would read outside the shared folder.
+    if not SHARED_NAME.fullmatch(name):
+        raise SceneError(f"{SHARED_PREFIX}{name}: a shared scene is named by letters, digits, '_', '-' and '.' "
+                         f"(no folders; see `ploc scenes`)")
     folder = shared_scenes_dir()
     if folder is None:
         raise SceneError(f"{SHARED_PREFIX}{name}: no shared scenes folder (../shared/scenes or $PLOC_SHARED_SCENES)")

@@ -232,7 +232,17 @@ def make_builtin(spec: str) -> np.ndarray:
         raise SceneError(f"{spec}: unknown built-in scene {name!r}; "
                          f"valid: {', '.join(builtin_names())}")
     builtin = BUILTINS[name]
-    return builtin.make(**_parse_params(spec, name, builtin.params, param_text))
+    params = _parse_params(spec, name, builtin.params, param_text)
+    if name in PRIMITIVE_COUNTS:  # checked before generating: the parameters say how many there will be
+        from ploc.reference.spec.archive import MAX_PRIMITIVES
+
+        full = {key: p.default for key, p in builtin.params.items()} | params
+        MAX_PRIMITIVES.check(PRIMITIVE_COUNTS[name](**full), spec, "primitive count", SceneError)
+    return builtin.make(**params)
+
+
+# The primitive count of each scene whose size is a parameter (ground + 12 triangles per building).
+PRIMITIVE_COUNTS = {"city": lambda n, seed: 8 + 12 * n * n, "random": lambda n, seed: n, "copies": lambda n: n}
 
 
 def _parse_params(spec: str, name: str, params: dict[str, Param], text: str) -> dict[str, int]:

@@ -1,14 +1,20 @@
-"""Scene files: .npy primitive arrays, and OBJ, PLY, STL and glTF/GLB meshes through trimesh.
+"""Scene files: .npy primitive arrays, OBJ (obj.py), and PLY, STL and glTF/GLB meshes through trimesh.
 
 `read_scene_file` turns a file into a float32 (N, 3, 3) or (N, 2, 3) array; the `Scene`
-constructor then validates it (validate.py). This module's job is the part validation cannot do:
-say WHERE in the file the problem is. Bad input never gives a traceback or a hang:
-- headers that claim more data than the file holds (.npy, binary STL and PLY, GLB) are checked
-  against the file size before anything is allocated, so a hostile count fails fast;
+constructor then validates it (spec/scene.py). This module's job is the part validation cannot
+do: say WHERE in the file the problem is. Bad input never gives a traceback or a hang:
+- only regular files are opened (a FIFO or a device would block or stream forever);
+- headers that claim more data than the file holds (.npy, binary STL and PLY, GLB, and a lower
+  bound for ASCII PLY) are checked against the file size before anything is allocated, so a
+  hostile count fails fast; then the declared counts against PLOC_MAX_PRIMITIVES, and header
+  sizes against PLOC_MAX_HEADER_BYTES (archive.py declares the limits);
+- a glTF document is checked before trimesh reads it (gltf.py: accessors inside their buffers,
+  a node forest of bounded depth, bounded instancing);
 - any exception from numpy or trimesh becomes one SceneError naming the file and the parser's
   message;
-- for text formats (OBJ, ASCII PLY, ASCII STL) a small line scanner runs when trimesh fails or the
-  result is bad, and reports the first bad line (`model.obj: line 12: vertex coordinate 'nan' is
+- OBJ is read by our own reader (obj.py says why), which names the line of any problem; for
+  ASCII PLY and STL a small line scanner runs when trimesh fails or the result is bad, and
+  reports the first bad line (`model.obj: line 12: vertex coordinate 'nan' is
   not finite`); binary formats name the primitive index instead;
 - float64 coordinates that overflow float32 are an error naming the primitive (or the line), never
   a silent infinity.
@@ -26,6 +32,7 @@ from typing import Callable, Iterator
 
 import numpy as np
 
+from ploc.reference.spec.archive import MAX_HEADER_BYTES, MAX_PRIMITIVES, NPY_MAX_HEADER_BYTES, regular_input
 from ploc.reference.spec.errors import SceneError
 from ploc.reference.spec.scene import AXES, check_layout, first_nonfinite
 
@@ -38,11 +45,12 @@ def read_scene_file(path: str | os.PathLike) -> np.ndarray:
     """Read a scene file into a float32 primitive array (not yet validated: Scene does that)."""
     source = os.fspath(path)
     file = Path(source)
+    if source == "":
+        raise SceneError("'': empty scene name (give builtin:NAME, shared:NAME or a file)")
     if not file.exists():
         hint = " (built-in scenes are written builtin:NAME)" if ":" in source else ""
         raise SceneError(f"{source}: file not found{hint}")
-    if file.is_dir():
-        raise SceneError(f"{source}: is a directory, not a scene file")
+    regular_input(file, SceneError, "scene file")
     extension = file.suffix.lower()
     if extension != ".npy" and extension not in MESH_TYPES:
         supported = ", ".join(SUPPORTED_EXTENSIONS)
@@ -72,8 +80,8 @@ def _read_npy_header(handle, source: str) -> tuple[np.dtype, tuple[int, ...]]:
     if version not in readers:
         raise SceneError(f"{source}: unsupported .npy format version {version[0]}.{version[1]}")
     try:
-        shape, _fortran_order, dtype = readers[version](handle)
-    except (ValueError, SyntaxError, tokenize.TokenError) as error:
+        shape, _fortran_order, dtype = readers[version](handle, max_header_size=NPY_MAX_HEADER_BYTES)
+    except (ValueError, SyntaxError, tokenize.TokenError, MemoryError, RecursionError) as error:
         raise SceneError(f"{source}: corrupt .npy header ({error})") from error
     return dtype, tuple(shape)
 
@@ -89,6 +97,7 @@ def _read_npy(file: Path, source: str) -> np.ndarray:
     if size < needed:
         raise SceneError(f"{source}: truncated .npy file: the header declares shape {shape} "
                          f"({needed} bytes) but the file has {size} bytes")
+    MAX_PRIMITIVES.check(shape[0], source, "primitive count", SceneError)
     try:
         return np.load(file, allow_pickle=False)
     except (ValueError, EOFError) as error:
@@ -100,6 +109,10 @@ def _read_npy(file: Path, source: str) -> np.ndarray:
 
 
 def _read_mesh(file: Path, source: str, file_type: str) -> np.ndarray:
+    if file_type == "obj":  # our own reader: obj.py says why
+        from ploc.reference.tools.scenes.obj import read_obj
+
+        return read_obj(file, source).astype(np.float32)
     is_text = _check_header(file, source, file_type)
     fmt = FORMAT_NAMES[file_type]
     try:
@@ -125,9 +138,6 @@ def _read_mesh(file: Path, source: str, file_type: str) -> np.ndarray:
 
 def _declared_faces(file: Path, source: str, file_type: str) -> int:
     """A lower bound on the triangles a mesh file must yield (each face gives at least one)."""
-    if file_type == "obj":
-        data = file.read_bytes()
-        return data.count(b"\nf ") + data.startswith(b"f ")
     if file_type == "ply":
         _fmt, elements, _ = _read_ply_header(file, source)
         return next((max(count, 0) for name, count, _ in elements if name == "face"), 0)
@@ -190,11 +200,11 @@ def _check_header(file: Path, source: str, file_type: str) -> bool:
         return _check_stl(file, source)
     if file_type == "ply":
         return _check_ply(file, source)
-    if file_type == "glb":
-        _check_glb(file, source)
-    if file_type == "gltf":
-        _check_gltf(file, source)
-    return file_type == "obj"
+    if file_type in ("glb", "gltf"):
+        from ploc.reference.tools.scenes import gltf
+
+        (gltf.check_glb if file_type == "glb" else gltf.check_gltf)(file, source)
+    return False
 
 
 STL_HEADER_BYTES, STL_TRIANGLE_BYTES = 84, 50
@@ -208,8 +218,10 @@ def _check_stl(file: Path, source: str) -> bool:
     expected = None if count is None else STL_HEADER_BYTES + STL_TRIANGLE_BYTES * count
     # Same rule as trimesh: a size matching the header means binary, even if it starts 'solid'.
     if size == expected:
+        MAX_PRIMITIVES.check(count, source, "STL triangle count", SceneError)
         return False
     if head.lstrip().lower().startswith(b"solid"):
+        MAX_PRIMITIVES.check(file.read_bytes().lower().count(b"endloop"), source, "STL facet count", SceneError)
         return True
     if count is None:
         raise SceneError(f"{source}: not an STL file: {size} bytes, shorter than the "
@@ -227,7 +239,6 @@ PLY_SCALAR_BYTES = {
     "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
     "double": 8, "float64": 8,
 }
-PLY_MAX_HEADER_BYTES = 1 << 20
 
 
 PlyElement = tuple[str, int, list[list[str]]]  # (name, count, [property tokens])
@@ -235,11 +246,16 @@ PlyElement = tuple[str, int, list[list[str]]]  # (name, count, [property tokens]
 
 def _read_ply_header(file: Path, source: str) -> tuple[str, list[PlyElement], int]:
     """(format, elements, header length in bytes)."""
+    limit = MAX_HEADER_BYTES.value
     with open(file, "rb") as handle:
-        head = handle.read(PLY_MAX_HEADER_BYTES)
+        head = handle.read(limit)
+        longer = bool(handle.read(1))
     if not head.startswith(b"ply"):
         raise SceneError(f"{source}: not a PLY file (it does not start with 'ply')")
     end = head.find(b"end_header")
+    if end < 0 and longer:
+        raise SceneError(f"{source}: PLY header has no 'end_header' within the limit of {limit} bytes "
+                         f"(set ${MAX_HEADER_BYTES.name} to allow more)")
     if end < 0:
         raise SceneError(f"{source}: PLY header has no 'end_header' line")
     newline = head.find(b"\n", end)
@@ -262,42 +278,31 @@ def _read_ply_header(file: Path, source: str) -> tuple[str, list[PlyElement], in
 
 def _check_ply(file: Path, source: str) -> bool:
     fmt, elements, header_bytes = _read_ply_header(file, source)
-    if fmt == "ascii":
-        return True
-    # Lower bound on the body: every scalar, and each list's length field (lists may be empty).
+    ascii_body = fmt == "ascii"
+    # Lower bound on the body: every scalar, and each list's length field (lists may be empty);
+    # in ASCII each value takes at least two bytes (a digit and a separator).
     needed = header_bytes
     for _name, count, properties in elements:
         row = 0
         for words in properties:
             type_name = words[1] if words[:1] == ["list"] and len(words) > 1 else (words[0] if words else "")
-            row += PLY_SCALAR_BYTES.get(type_name, 1)
+            row += 2 if ascii_body else PLY_SCALAR_BYTES.get(type_name, 1)
         needed += max(count, 0) * row
     size = file.stat().st_size
     if size < needed:
+        problem = scan_ply(file) if ascii_body else None  # names the line where the rows run out
+        if problem is not None:
+            raise SceneError(f"{source}: {problem}")
         counts = ", ".join(f"{count} {name}" for name, count, _ in elements)
-        raise SceneError(f"{source}: truncated binary PLY: the header declares {counts}, "
+        kind = "ASCII" if ascii_body else "binary"
+        raise SceneError(f"{source}: truncated {kind} PLY: the header declares {counts}, "
                          f"at least {needed} bytes, but the file has {size} bytes")
-    return False
-
-
-def _check_glb(file: Path, source: str) -> None:
-    size = file.stat().st_size
-    with open(file, "rb") as handle:
-        head = handle.read(12)
-    if len(head) < 12 or head[:4] != b"glTF":
-        raise SceneError(f"{source}: not a GLB file (it does not start with 'glTF')")
-    declared = struct.unpack_from("<I", head, 8)[0]
-    if declared > size:
-        raise SceneError(f"{source}: truncated GLB: the header declares {declared} bytes "
-                         f"but the file has {size} bytes")
-
-
-def _check_gltf(file: Path, source: str) -> None:
-    # trimesh reports a non-JSON .gltf as a missing 'model.gltf', which would only confuse.
-    with open(file, "rb") as handle:
-        head = handle.read(4096).lstrip(b"\xef\xbb\xbf \t\r\n")
-    if not head.startswith(b"{"):
-        raise SceneError(f"{source}: not a glTF file (.gltf is JSON; binary glTF is .glb)")
+    for name, count, _ in elements:
+        if name == "face":
+            MAX_PRIMITIVES.check(count, source, "PLY face count", SceneError)
+        elif name == "vertex":
+            MAX_PRIMITIVES.check(count // 3, source, "PLY vertex count / 3", SceneError)
+    return ascii_body
 
 
 # ---------------------------------------------------------------------------------------------
@@ -330,39 +335,6 @@ def _coordinates_problem(words: list[str], what: str) -> str | None:
         problem = _coordinate_problem(token, f"{what} coordinate")
         if problem is not None:
             return problem
-    return None
-
-
-def scan_obj(file: Path) -> str | None:
-    """First bad `v` or `f` line of an OBJ file."""
-    # Positive face indices may refer forward (trimesh reads every vertex first), so count first.
-    total = sum(1 for _, words in _lines(file) if words[:1] == ["v"])
-    seen = 0
-    for number, words in _lines(file):
-        if words[:1] == ["v"]:
-            seen += 1
-            problem = _coordinates_problem(words[1:], "vertex")
-        elif words[:1] == ["f"]:
-            problem = _obj_face_problem(words[1:], seen, total)
-        else:
-            continue
-        if problem is not None:
-            return f"line {number}: {problem}"
-    return None
-
-
-def _obj_face_problem(words: list[str], seen: int, total: int) -> str | None:
-    if len(words) < 3:
-        return f"face has {len(words)} vertices, needs at least 3"
-    for token in words:
-        index_text = token.split("/", 1)[0]
-        try:
-            index = int(index_text)
-        except ValueError:
-            return f"face index {index_text!r} is not an integer"
-        # OBJ indices start at 1; negative ones count back from the last vertex read so far.
-        if index == 0 or index > total or -index > seen:
-            return f"face index {index} is out of range ({total} vertices)"
     return None
 
 
@@ -474,5 +446,5 @@ def _ply_face_problem(items: list[str], vertex_count: int) -> str | None:
 
 
 TEXT_SCANNERS: dict[str, Callable[[Path], str | None]] = {
-    "obj": scan_obj, "stl": scan_stl, "ply": scan_ply,
+    "stl": scan_stl, "ply": scan_ply,
 }

@@ -119,6 +119,25 @@ def gltf_text(triangles=TRIANGLES) -> str:
     return json.dumps(document)
 
 
+def _gltf_edit(edit, count: int | None = None, triangles=TRIANGLES) -> bytes:
+    """A .gltf with an embedded buffer, its document changed by `edit` (which edits in place)."""
+    document, data = gltf_document(triangles, count)
+    document["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(data).decode()
+    if edit is not None:
+        edit(document)
+    return json.dumps(document).encode()
+
+
+def _glb_edit(edit, count: int | None = None) -> bytes:
+    document, data = gltf_document(TRIANGLES, count)
+    edit(document)
+    text = json.dumps(document, separators=(",", ":")).encode()
+    text += b" " * (-len(text) % 4)
+    data += b"\0" * (-len(data) % 4)
+    chunks = struct.pack("<I4s", len(text), b"JSON") + text + struct.pack("<I4s", len(data), b"BIN\0") + data
+    return b"glTF" + struct.pack("<II", 2, 12 + len(chunks)) + chunks
+
+
 def with_nan(value: float = math.nan, where: tuple = (1, 2, 1)) -> np.ndarray:
     t = TRIANGLES.copy()
     t[where] = value
@@ -235,6 +254,67 @@ FILES: tuple[HostileFile, ...] = (
                 lambda: json.dumps(gltf_document(uri="missing.bin")[0]).encode(), ()),
     HostileFile("nan.gltf", "a NaN vertex in the embedded buffer", lambda: gltf_text(with_nan()).encode(),
                 ("primitive 1", "nan")),
+    # OBJ forms the format allows (each must give all three triangles) and forbids (named by line)
+    HostileFile("bom.obj", "a UTF-8 byte-order mark before the first vertex (valid)",
+                lambda: b"\xef\xbb\xbf" + obj_text().encode(), None),
+    HostileFile("inline-comments.obj", "comments after values (valid)",
+                lambda: obj_text().replace("\nf ", " # a comment\nf ").encode(), None),
+    HostileFile("tabs.obj", "tabs between tokens (valid)", lambda: obj_text().replace(" ", "\t").encode(), None),
+    HostileFile("crlf.obj", "CRLF line ends (valid)", lambda: obj_text().replace("\n", "\r\n").encode(), None),
+    HostileFile("slashes.obj", "v/vt/vn and v//vn face corners (valid)", lambda: (
+        obj_text().replace("f 1 2 3", "f 1/1/1 2/1/1 3/1/1").replace("f 4 5 6", "f 4//1 5//1 6//1")
+        + "vt 0 0\nvn 0 0 1\n").encode(), None),
+    HostileFile("negative.obj", "relative (negative) indices after their vertices (valid)", lambda: "".join(
+        f"v {v[0]:.6g} {v[1]:.6g} {v[2]:.6g}\n" + ("f -3 -2 -1\n" if i % 3 == 2 else "")
+        for i, v in enumerate(TRIANGLES.reshape(-1, 3))).encode(), None),
+    HostileFile("continuation.obj", "a line continued with a backslash (valid)",
+                lambda: obj_text().replace("f 1 2 3", "f 1 2 \\\n3").encode(), None),
+    HostileFile("zero-index.obj", "f 0 1 2 (OBJ indices start at 1)", lambda: obj_text().replace("f 1 2 3", "f 0 1 2").encode(),
+                ("line 11", "index 0")),
+    HostileFile("negative-first.obj", "a negative index before any vertex", lambda: ("f -1 -2 -3\n" + obj_text()).encode(),
+                ("line 1", "before the first vertex")),
+    HostileFile("two-coordinates.obj", "a vertex with two coordinates", lambda: obj_text(
+        vertex=lambda i, v: "v 1 2" if i == 3 else f"v {v[0]} {v[1]} {v[2]}").encode(), ("line 5", "2 values, needs 3")),
+    HostileFile("two-corners.obj", "a face with two vertices", lambda: obj_text().replace("f 1 2 3", "f 1 2").encode(),
+                ("line 11", "2 vertices")),
+    HostileFile("four-slashes.obj", "a face corner 1/2/3/4", lambda: obj_text().replace("f 1 2 3", "f 1/2/3/4 2 3").encode(),
+                ("line 11", "1/2/3/4")),
+    HostileFile("underscore.obj", "1_000 (Python reads it, OBJ does not)", lambda: obj_text().replace("f 1 2 3", "f 1_0 2 3").encode(),
+                ("line 11", "1_0")),
+    HostileFile("hex-float.obj", "a hexadecimal float", lambda: obj_text(
+        vertex=lambda i, v: "v 0x1p3 0 0" if i == 0 else f"v {v[0]} {v[1]} {v[2]}").encode(), ("line 2", "not a number")),
+    # Headers and documents over their limits
+    HostileFile("huge-header.ply", "a header comment over 1 MB (PLOC_MAX_HEADER_BYTES)",
+                lambda: ply_ascii().replace("format ascii 1.0\n", "format ascii 1.0\ncomment " + "x" * (1 << 20) + "\n").encode(),
+                ("end_header", "PLOC_MAX_HEADER_BYTES")),
+    HostileFile("huge-header.npy", "a .npy header over numpy's 10000 bytes",
+                lambda: b"\x93NUMPY\x01\x00" + (20000).to_bytes(2, "little") + b" " * 20000, ("header",)),
+    HostileFile("no-bufferview.gltf", "an accessor of 10^9 vertices with no data (would be zeros)",
+                lambda: _gltf_edit(lambda d: d["accessors"][0].pop("bufferView") and None, count=10**9),
+                ("accessor 0", "no bufferView")),
+    HostileFile("no-bufferview.glb", "the same in a GLB", lambda: _glb_edit(lambda d: d["accessors"][0].pop("bufferView") and None,
+                                                                             count=10**9), ("accessor 0", "no bufferView")),
+    HostileFile("accessor-past-view.gltf", "an accessor larger than its bufferView", lambda: _gltf_edit(None, count=10**6),
+                ("accessor 0", "bufferView 0")),
+    HostileFile("node-chain.gltf", "3000 nested nodes (MAX_NESTING_DEPTH)", lambda: _gltf_edit(
+        lambda d: d.update(nodes=[{"children": [i + 1]} for i in range(2999)] + [{"mesh": 0}])), ("nested", "PLOC_MAX_NESTING_DEPTH")),
+    HostileFile("node-cycle.gltf", "child links that form a cycle", lambda: _gltf_edit(
+        lambda d: d.update(nodes=[{"mesh": 0, "children": [1]}, {"children": [2]}, {"children": [1]}])), ("node",)),
+    HostileFile("node-self.gltf", "a node that is its own child", lambda: _gltf_edit(
+        lambda d: d.update(nodes=[{"mesh": 0, "children": [0]}])), ("node 0",)),
+    HostileFile("child-out-of-range.gltf", "a child index past the nodes", lambda: _gltf_edit(
+        lambda d: d.update(nodes=[{"mesh": 0, "children": [7]}])), ("node 0", "child 7")),
+    HostileFile("instanced.gltf", "20000 nodes instancing one mesh (PLOC_MAX_PRIMITIVES)", lambda: _gltf_edit(
+        lambda d: d.update(nodes=[{"mesh": 0} for _ in range(20000)], scenes=[{"nodes": list(range(20000))}]),
+        triangles=np.tile(TRIANGLES, (1000, 1, 1))), ("PLOC_MAX_PRIMITIVES",)),
+    HostileFile("buffer-past-file.glb", "a buffer longer than the binary chunk", lambda: _glb_edit(
+        lambda d: d["buffers"][0].update(byteLength=10**9)), ("buffer 0",)),
+    HostileFile("broken-json.gltf", "JSON that does not parse", lambda: b'{"asset": {"version": "2.0"}, "nodes": [', ("not valid JSON",)),
+    HostileFile("deep-json.gltf", "JSON nested 100000 deep", lambda: b'{"a":' + b"[" * 100000 + b"]" * 100000 + b"}",
+                ("nesting depth",)),
+    HostileFile("list.gltf", "a JSON list, not a document", lambda: b"[1, 2, 3]", ("JSON object",)),
+    HostileFile("count-string.gltf", "an accessor count that is a string", lambda: _gltf_edit(
+        lambda d: d["accessors"][0].update(count="9")), ("accessor 0", "count")),
     # Paths
     HostileFile("folder.obj", "a directory named like a scene", lambda: None, ("is a directory",)),
     HostileFile("scene.xyz", "an unsupported extension", lambda: b"1 2 3\n", ("unsupported file type",)),
@@ -267,14 +347,17 @@ def write_case(case: HostileFile, folder: Path) -> Path:
     return path
 
 
-def check_file(case: HostileFile, folder: Path | None = None) -> FileOutcome:
-    """Load `case` and run `ploc build` on it; ok when both behave as the case expects."""
+def check_file(case: HostileFile, folder: Path | None = None, cli: Callable[[list[str]], int] | None = None) -> FileOutcome:
+    """Load `case` and run `ploc build` on it through `cli` (the CLI's `main`, which the tools
+    layer may not import itself); ok when both behave as the case expects."""
     with contextlib.ExitStack() as stack:
         if folder is None:
             folder = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="ploc-hostile-")))
         path = write_case(case, folder)
         ok, message, seconds = _load(path, case.expect)
-        code, left = _cli_build(path, folder)
+        if cli is None:
+            return FileOutcome(case.name, ok, message, seconds, False)
+        code, left = _cli_build(path, folder, cli)
         expected_code = 0 if case.expect is None else 2
         if code != expected_code:
             ok, message = False, f"ploc build exited {code}, expected {expected_code}: {message}"
@@ -310,10 +393,8 @@ def _load(path: Path, expect) -> tuple[bool, str, float]:
     return True, f"loaded {len(scene)} {scene.kind}", seconds
 
 
-def _cli_build(path: Path, folder: Path) -> tuple[int, bool]:
+def _cli_build(path: Path, folder: Path, main: Callable[[list[str]], int]) -> tuple[int, bool]:
     """Exit code of `ploc build PATH --out OUT.bvh --json`, and whether any output is left."""
-    from ploc.reference.cli.main import main
-
     out = folder / f"{path.name}.out.bvh"
     before = set(folder.iterdir())
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):

@@ -175,7 +175,9 @@ def check_case(case: StressCase, impl: str) -> Outcome:
     for config, reference in zip(case.configs, references):
         label = _label(config)
         try:
-            run = reference if impl == REFERENCE else run_one(impl, boxes, config)
+            # A fresh build, the reference's too: for it the comparison is a second run's
+            # determinism; its correctness is judged by tests/oracles (tests/stress/test_cases.py).
+            run = run_one(impl, boxes, config)
         except ConfigError as error:
             outcome.refused.append(f"{label}: {error}")
             continue
@@ -197,12 +199,11 @@ def _compare(reference: Run, run: Run, boxes: np.ndarray) -> str | None:
         return str(verdict)
     if run.bvh.primitive_count != len(boxes):
         return f"{run.bvh.primitive_count} primitives in the tree, {len(boxes)} in the scene"
-    if run is not reference:
-        divergence = compare_traces(ploc.reference.spec.trace, run.trace)
-        if divergence is not None:
-            return f"differs from {REFERENCE}: {divergence}"
-        if run.digest != ploc.reference.digest:
-            return "digest differs from the reference although the traces agree"
+    divergence = compare_traces(reference.trace, run.trace)
+    if divergence is not None:
+        return f"differs from {REFERENCE}: {divergence}"
+    if run.digest != reference.digest:
+        return "digest differs from the reference although the traces agree"
     return None
 
 

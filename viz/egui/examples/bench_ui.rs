@@ -15,21 +15,21 @@ fn main() {
     let start = Instant::now();
     let mut d = Debugger::open(std::path::Path::new(path), None);
     let open = start.elapsed().as_secs_f64();
-    assert!(d.errors.is_empty(), "{:?}", d.errors);
-    let leaf = d.a.as_ref().unwrap().trace.first_leaf() + 1000;
-    d.select(Some(leaf));
+    assert!(d.session.errors.is_empty(), "{:?}", d.session.errors);
+    let leaf = d.session.a.as_ref().unwrap().trace.first_leaf() + 1000;
+    d.session.select(Some(leaf));
     d.show_timings = false;
     let mut harness = Harness::builder().with_size([w, h]).build_ui_state(|ui, d: &mut Debugger| d.ui(ui), d);
     harness.run();
     let mut times = Vec::new();
     let mut worst = (0.0, String::new());
-    for i in 0..harness.state().step_count() {
-        harness.state_mut().go_to(i);
+    for i in 0..harness.state().session.step_count() {
+        harness.state_mut().session.go_to(i);
         let t = Instant::now();
         harness.step();
         let dt = t.elapsed().as_secs_f64() * 1e3;
         if dt > worst.0 {
-            worst = (dt, harness.state().current().unwrap().to_string());
+            worst = (dt, harness.state().session.current().unwrap().to_string());
         }
         times.push(dt);
     }

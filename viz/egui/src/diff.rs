@@ -4,7 +4,11 @@
 //! (config, primitive count), the normalised frame and Morton codes, the sort, the leaf boxes,
 //! then per iteration the cluster array, the search (nn, distance), the merges (new_node, then the
 //! new nodes' children and boxes) and the compaction, then the iteration count, the collapse and
-//! the final BVH. Floats compare bit for bit. The message is the one `ploc compare` prints (Python
+//! the final BVH. Then every array of the trace is compared whole, by its name in the archive, so
+//! what the walk does not look at (the children of leaves, the boxes of nodes no merge names, the
+//! iteration offsets, the scene's triangles, arrays a newer writer added) is never reported
+//! "identical" when it differs: step `arrays`, the field the array's name, the index its first
+//! differing row. Floats compare bit for bit. The message is the one `ploc compare` prints (Python
 //! reprs included), which the Python tests check on tampered traces.
 
 use serde_json::Value;
@@ -114,8 +118,8 @@ impl Divergence {
         match self.step.as_str() {
             "input" | "morton" => 0,
             "sort" | "boxes" => 1,
-            "clusters" | "search" => at(Phase::Search, it),
-            "merge" => at(Phase::Merge, it),
+            "clusters" | "search" => at(Phase::NearestNeighbours, it),
+            "merge" => at(Phase::MutualMerges, it),
             "compaction" => at(Phase::Compaction, it),
             // One run stopped after `it` iterations: show the last compaction both have.
             "iterations" if it > 0 => at(Phase::Compaction, it - 1),
@@ -156,6 +160,15 @@ impl Row for i32 {
 }
 
 impl Row for u8 {
+    fn bits(self) -> u128 {
+        self as u128
+    }
+    fn val(self) -> Val {
+        Val::Int(self as i64)
+    }
+}
+
+impl Row for usize {
     fn bits(self) -> u128 {
         self as u128
     }
@@ -245,6 +258,11 @@ pub fn first_divergence(a: &Trace, b: &Trace) -> Option<Divergence> {
         return d;
     }
     for k in 0..a.iterations().min(b.iterations()) {
+        // A trace built in memory (the tests, a tool) may hold offsets its arrays do not: the walk
+        // stops there and the whole-array pass below names the offsets.
+        if !sound(a, k) || !sound(b, k) {
+            return every_array(a, b);
+        }
         let (ia, ib) = (a.iteration(k), b.iteration(k));
         let it = Some(k);
         let d = check("clusters", "clusters", ia.clusters, ib.clusters, "cluster", it, None)
@@ -296,6 +314,197 @@ pub fn first_divergence(a: &Trace, b: &Trace) -> Option<Divergence> {
         .or_else(|| check("bvh", "first", &x.first, &y.first, "node", None, None))
         .or_else(|| check("bvh", "count", &x.count, &y.count, "node", None, None))
         .or_else(|| check("bvh", "prims", &x.prims, &y.prims, "prims entry", None, None))
+        .or_else(|| every_array(a, b))
+}
+
+/// Whether iteration k's slice of the iteration arrays lies inside them.
+fn sound(t: &Trace, k: usize) -> bool {
+    let (lo, hi) = (t.offsets[k], t.offsets[k + 1]);
+    let n = [t.clusters.len(), t.nn.len(), t.distance.len(), t.new_node.len(), t.next_position.len()];
+    lo <= hi && n.iter().all(|&len| hi <= len)
+}
+
+/// The names of every array a trace holds, in the order of the archive's sorted member names.
+pub fn array_names(t: &Trace) -> Vec<String> {
+    let mut names: Vec<String> = [
+        "frame/exponent",
+        "morton/frame_lo",
+        "morton/frame_hi",
+        "morton/frame_scale",
+        "morton/codes",
+        "sort/order",
+        "nodes/lo",
+        "nodes/hi",
+        "nodes/left",
+        "nodes/right",
+        "iterations/offsets",
+        "iterations/clusters",
+        "iterations/nn",
+        "iterations/distance",
+        "iterations/new_node",
+        "iterations/next_position",
+        "bvh/lo",
+        "bvh/hi",
+        "bvh/left",
+        "bvh/right",
+        "bvh/first",
+        "bvh/count",
+        "bvh/prims",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    if t.collapse.is_some() {
+        names.extend(crate::trace::COLLAPSE_FIELDS.iter().map(|f| format!("collapse/{f}")));
+    }
+    if t.triangles.is_some() {
+        names.push("scene/triangles".into());
+    }
+    names.extend(t.extra.keys().cloned());
+    names.sort();
+    names
+}
+
+/// One array of a trace by name, as comparable rows (None when the trace lacks it).
+fn rows(t: &Trace, name: &str) -> Option<Vec<u128>> {
+    fn bits<T: Row>(v: &[T]) -> Vec<u128> {
+        v.iter().map(|&x| x.bits()).collect()
+    }
+    let c = t.collapse.as_ref();
+    Some(match name {
+        "frame/exponent" => bits(&[t.exponent]),
+        "morton/frame_lo" => bits(&t.frame_lo),
+        "morton/frame_hi" => bits(&t.frame_hi),
+        "morton/frame_scale" => bits(&t.frame_scale),
+        "morton/codes" => bits(&t.codes),
+        "sort/order" => bits(&t.order),
+        "nodes/lo" => bits(&t.node_lo),
+        "nodes/hi" => bits(&t.node_hi),
+        "nodes/left" => bits(&t.left),
+        "nodes/right" => bits(&t.right),
+        "iterations/offsets" => bits(&t.offsets),
+        "iterations/clusters" => bits(&t.clusters),
+        "iterations/nn" => bits(&t.nn),
+        "iterations/distance" => bits(&t.distance),
+        "iterations/new_node" => bits(&t.new_node),
+        "iterations/next_position" => bits(&t.next_position),
+        "bvh/lo" => bits(&t.bvh.lo),
+        "bvh/hi" => bits(&t.bvh.hi),
+        "bvh/left" => bits(&t.bvh.left),
+        "bvh/right" => bits(&t.bvh.right),
+        "bvh/first" => bits(&t.bvh.first),
+        "bvh/count" => bits(&t.bvh.count),
+        "bvh/prims" => bits(&t.bvh.prims),
+        "collapse/primitives" => bits(&c?.primitives),
+        "collapse/area" => bits(&c?.area),
+        "collapse/cost_leaf" => bits(&c?.cost_leaf),
+        "collapse/cost_interior" => bits(&c?.cost_interior),
+        "collapse/cost" => bits(&c?.cost),
+        "collapse/collapsible" => bits(&c?.collapsible),
+        "collapse/state" => bits(&c?.state),
+        "collapse/new_id" => bits(&c?.new_id),
+        "scene/triangles" => t.triangles.as_ref()?.iter().flat_map(|tri| tri.iter().map(|&p| p.bits())).collect(),
+        other => {
+            // An array this debugger does not draw: its elements' bytes (dtype and shape are
+            // compared before, in every_array).
+            let raw = t.extra.get(other)?;
+            let item = crate::npy::item_size(&raw.descr).unwrap_or(1);
+            raw.data.chunks(item).map(|c| c.iter().rev().fold(0u128, |h, &b| (h << 8) | b as u128)).collect()
+        }
+    })
+}
+
+/// After the walk: the first array, by name, that differs anywhere (or that one trace lacks).
+fn every_array(a: &Trace, b: &Trace) -> Option<Divergence> {
+    let mut names = array_names(a);
+    names.extend(array_names(b));
+    names.sort();
+    names.dedup();
+    for name in names {
+        let (xa, xb) = (a.extra.get(&name), b.extra.get(&name));
+        if let (Some(x), Some(y)) = (xa, xb) {
+            if x.descr != y.descr || x.shape != y.shape {
+                let kind = |r: &crate::npy::RawArray| Val::Text(format!("{}{:?}", r.descr, r.shape));
+                return Some(Divergence { step: "arrays".into(), field: name.clone(), index: None, iteration: None, a: kind(x), b: kind(y), what: "row".into() });
+            }
+        }
+        let (ra, rb) = (rows(a, &name), rows(b, &name));
+        let differs = match (&ra, &rb) {
+            (Some(x), Some(y)) => first_difference_bits(x, y),
+            _ => Some(0),
+        };
+        if let Some(i) = differs {
+            let at = |t: &Trace, r: &Option<Vec<u128>>| match r {
+                None => Val::Text("<missing array>".into()),
+                Some(r) if i < r.len() => element(t, &name, i),
+                Some(_) => Val::Text("<missing>".into()),
+            };
+            return Some(Divergence { step: "arrays".into(), field: name.clone(), index: Some(i as i64), iteration: None, a: at(a, &ra), b: at(b, &rb), what: "row".into() });
+        }
+    }
+    None
+}
+
+fn first_difference_bits(a: &[u128], b: &[u128]) -> Option<usize> {
+    let n = a.len().min(b.len());
+    (0..n).find(|&i| a[i] != b[i]).or((a.len() != b.len()).then_some(n))
+}
+
+/// Row i of array `name` as Python prints it (an element, or a row of three for boxes).
+fn element(t: &Trace, name: &str, i: usize) -> Val {
+    let c = t.collapse.as_ref();
+    let get = |v: Option<Val>| v.unwrap_or(Val::Text("<missing>".into()));
+    get(match name {
+        "frame/exponent" => Some(Val::Int(t.exponent as i64)),
+        "morton/frame_lo" => t.frame_lo.get(i).map(|v| v.val()),
+        "morton/frame_hi" => t.frame_hi.get(i).map(|v| v.val()),
+        "morton/frame_scale" => t.frame_scale.get(i).map(|v| v.val()),
+        "morton/codes" => t.codes.get(i).map(|v| v.val()),
+        "sort/order" => t.order.get(i).map(|v| v.val()),
+        "nodes/lo" => t.node_lo.get(i).map(|v| v.val()),
+        "nodes/hi" => t.node_hi.get(i).map(|v| v.val()),
+        "nodes/left" => t.left.get(i).map(|v| v.val()),
+        "nodes/right" => t.right.get(i).map(|v| v.val()),
+        "iterations/offsets" => t.offsets.get(i).map(|v| v.val()),
+        "iterations/clusters" => t.clusters.get(i).map(|v| v.val()),
+        "iterations/nn" => t.nn.get(i).map(|v| v.val()),
+        "iterations/distance" => t.distance.get(i).map(|v| v.val()),
+        "iterations/new_node" => t.new_node.get(i).map(|v| v.val()),
+        "iterations/next_position" => t.next_position.get(i).map(|v| v.val()),
+        "bvh/lo" => t.bvh.lo.get(i).map(|v| v.val()),
+        "bvh/hi" => t.bvh.hi.get(i).map(|v| v.val()),
+        "bvh/left" => t.bvh.left.get(i).map(|v| v.val()),
+        "bvh/right" => t.bvh.right.get(i).map(|v| v.val()),
+        "bvh/first" => t.bvh.first.get(i).map(|v| v.val()),
+        "bvh/count" => t.bvh.count.get(i).map(|v| v.val()),
+        "bvh/prims" => t.bvh.prims.get(i).map(|v| v.val()),
+        "collapse/primitives" => c.and_then(|c| c.primitives.get(i)).map(|v| v.val()),
+        "collapse/area" => c.and_then(|c| c.area.get(i)).map(|v| v.val()),
+        "collapse/cost_leaf" => c.and_then(|c| c.cost_leaf.get(i)).map(|v| v.val()),
+        "collapse/cost_interior" => c.and_then(|c| c.cost_interior.get(i)).map(|v| v.val()),
+        "collapse/cost" => c.and_then(|c| c.cost.get(i)).map(|v| v.val()),
+        "collapse/collapsible" => c.and_then(|c| c.collapsible.get(i)).map(|v| v.val()),
+        "collapse/state" => c.and_then(|c| c.state.get(i)).map(|v| v.val()),
+        "collapse/new_id" => c.and_then(|c| c.new_id.get(i)).map(|v| v.val()),
+        "scene/triangles" => t.triangles.as_ref().and_then(|tr| tr.get(i / 3)).map(|tri| tri[i % 3].val()),
+        _ => t.extra.get(name).and_then(|raw| raw_element(raw, i)),
+    })
+}
+
+/// Element i of an array the debugger does not draw, decoded by its dtype.
+fn raw_element(raw: &crate::npy::RawArray, i: usize) -> Option<Val> {
+    let item = crate::npy::item_size(&raw.descr)?;
+    let b = raw.data.get(i * item..(i + 1) * item)?;
+    let mut w = [0u8; 8];
+    w[..item].copy_from_slice(b);
+    let (kind, signed) = (raw.descr.as_bytes().get(1).copied(), i64::from_le_bytes(w) << (64 - 8 * item) >> (64 - 8 * item));
+    Some(match (kind, item) {
+        (Some(b'f'), 4) => Val::Float(f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64),
+        (Some(b'f'), 8) => Val::Float(f64::from_le_bytes(w)),
+        (Some(b'i'), _) => Val::Int(signed),
+        (Some(b'b'), _) => Val::Bool(b[0] != 0),
+        _ => Val::Int(u64::from_le_bytes(w) as i64),
+    })
 }
 
 #[cfg(test)]

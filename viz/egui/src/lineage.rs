@@ -228,13 +228,13 @@ impl Lineage {
         }
         let at = |phase, it: usize| index_of(Step { phase, iteration: Some(it) }, k);
         if self.created[node] >= 0 {
-            out.push(at(Phase::Merge, self.created[node] as usize));
+            out.push(at(Phase::MutualMerges, self.created[node] as usize));
         } else {
             out.push(index_of(Step { phase: Phase::Sort, iteration: None }, k));
         }
         if (self.merged[node] as usize) < k {
-            out.push(at(Phase::Search, self.merged[node] as usize));
-            out.push(at(Phase::Merge, self.merged[node] as usize));
+            out.push(at(Phase::NearestNeighbours, self.merged[node] as usize));
+            out.push(at(Phase::MutualMerges, self.merged[node] as usize));
         }
         if t.collapse.is_some() {
             out.push(index_of(Step { phase: Phase::Collapse, iteration: None }, k));

@@ -1,21 +1,26 @@
 //! `ploc-debugger TRACE [TRACE_B]`: open a recorded PLOC run (or two, to diff them) in a window.
 //!
-//! Options: `--step STEP` (e.g. `merge:3`) and `--select NODE` set where it opens; `--check` opens
+//! Options: `--step STEP` (e.g. `mutual_merges:3`) and `--select NODE` set where it opens; `--check` opens
 //! the trace(s) without a window and prints a summary (and the first divergence of two);
 //! `--first-divergence [--json]` prints only that, as `ploc compare` does; `--bench` steps through
-//! every step in the window, one per frame, and prints the timings as JSON. A trace that cannot be
-//! opened is named on stderr (exit status 2) and, in the window, shown as a message.
+//! every step in the window, one per frame, and prints the timings as JSON; `--screenshot FILE`
+//! (or $PLOC_DEBUGGER_SCREENSHOT, which passes through `ploc debug`) writes the window's rendered
+//! pixels, read back from the GPU a few frames after it opens, as a binary PPM, then closes it. A
+//! trace that cannot be opened is named on stderr (exit status 2) and, in the window, shown as a
+//! message.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use ploc_debugger::app::{Debugger, Run};
+use ploc_debugger::app::Debugger;
 use ploc_debugger::diff::first_divergence;
+use ploc_debugger::session::{Run, Session};
 use ploc_debugger::steps;
 
 const USAGE: &str = "usage: ploc-debugger TRACE [TRACE_B] [--step STEP] [--select NODE] [--size WxH]
-                     [--check | --first-divergence [--json] | --bench]";
+                     [--check | --first-divergence [--json] | --bench | --screenshot FILE.ppm]";
 
 #[derive(Default)]
 struct Args {
@@ -27,6 +32,7 @@ struct Args {
     divergence: bool,
     json: bool,
     bench: bool,
+    screenshot: Option<PathBuf>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -50,9 +56,13 @@ fn parse_args() -> Result<Args, String> {
             "--first-divergence" => args.divergence = true,
             "--json" => args.json = true,
             "--bench" => args.bench = true,
+            "--screenshot" => args.screenshot = Some(PathBuf::from(value("--screenshot")?)),
             s if s.starts_with('-') => return Err(format!("unknown option {s}")),
             _ => args.traces.push(PathBuf::from(a)),
         }
+    }
+    if args.screenshot.is_none() {
+        args.screenshot = std::env::var_os("PLOC_DEBUGGER_SCREENSHOT").filter(|v| !v.is_empty()).map(PathBuf::from);
     }
     match args.traces.len() {
         1 | 2 => Ok(args),
@@ -74,18 +84,19 @@ fn main() -> ExitCode {
         return headless(&args);
     }
     let mut debugger = Debugger::open(&args.traces[0], args.traces.get(1).map(PathBuf::as_path));
-    for e in &debugger.errors {
+    let session = &mut debugger.session;
+    for e in &session.errors {
         eprintln!("ploc-debugger: error: {e}");
     }
-    let failed = !debugger.errors.is_empty();
+    let failed = !session.errors.is_empty();
     if let Some(step) = &args.step {
-        if let Err(e) = steps::parse(step).and_then(|s| debugger.jump_to_step(s)) {
+        if let Err(e) = steps::parse(step).and_then(|s| session.jump_to_step(s)) {
             eprintln!("ploc-debugger: error: --step: {e}");
             return ExitCode::from(2);
         }
     }
     if args.select.is_some() {
-        debugger.select(args.select);
+        session.select(args.select);
     }
     let title = format!("ploc-debugger — {}", args.traces.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" vs "));
     let (w, h) = args.size.unwrap_or((1440.0, 900.0));
@@ -95,14 +106,22 @@ fn main() -> ExitCode {
         ..Default::default()
     };
     let bench = args.bench.then(|| Bench { started, last: None, frames: Vec::new(), first_frame: None, reported: false });
+    let screenshot = args.screenshot.clone().map(|path| Screenshot { path, frames: 0, image: Arc::new(Mutex::new(None)), result: Arc::new(Mutex::new(None)) });
+    let result_of_shot = screenshot.as_ref().map(|s| Arc::clone(&s.result));
     let result = eframe::run_native(
         "ploc-debugger",
         options,
         Box::new(move |cc| {
             cc.egui_ctx.set_visuals(egui::Visuals::light());
-            Ok(Box::new(App { debugger, bench }))
+            Ok(Box::new(App { debugger, bench, screenshot }))
         }),
     );
+    if let Some(shot) = result_of_shot.and_then(|r| r.lock().ok().and_then(|mut r| r.take())) {
+        if let Err(e) = shot {
+            eprintln!("ploc-debugger: error: --screenshot: {e}");
+            return ExitCode::from(2);
+        }
+    }
     if let Err(e) = result {
         eprintln!("ploc-debugger: cannot open a window ({e}); `ploc-debugger TRACE --check` works without a display");
         return ExitCode::from(1);
@@ -166,9 +185,30 @@ struct Bench {
     reported: bool,
 }
 
+/// --screenshot: ask for the pixels a few frames in (fonts uploaded, layout settled), write them.
+struct Screenshot {
+    path: PathBuf,
+    frames: u32,
+    image: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
+    result: Arc<Mutex<Option<Result<(), String>>>>,
+}
+
+/// A binary PPM (P6): "P6 W H 255" and the RGB bytes, written beside the target and renamed into place.
+fn write_ppm(path: &Path, image: &egui::ColorImage) -> Result<(), String> {
+    let [w, h] = image.size;
+    let mut bytes = format!("P6\n{w} {h}\n255\n").into_bytes();
+    bytes.extend(image.pixels.iter().flat_map(|c| [c.r(), c.g(), c.b()]));
+    let tmp = path.with_extension("ppm.tmp");
+    std::fs::write(&tmp, &bytes).and_then(|_| std::fs::rename(&tmp, path)).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("{}: {e}", path.display())
+    })
+}
+
 struct App {
     debugger: Debugger,
     bench: Option<Bench>,
+    screenshot: Option<Screenshot>,
 }
 
 impl eframe::App for App {
@@ -183,23 +223,44 @@ impl eframe::App for App {
             b.last = Some(now);
             // Two frames to settle (fonts, first upload), then one step per frame.
             if b.frames.len() >= 2 {
-                if self.debugger.step + 1 >= self.debugger.step_count() {
+                let session = &mut self.debugger.session;
+                if session.at_end() {
                     if !b.reported {
-                        report(b, &self.debugger);
+                        report(b, session);
                         b.reported = true;
                     }
                     ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
                 } else {
-                    self.debugger.step_by(1);
+                    session.step_by(1);
                 }
             }
             ui.ctx().request_repaint();
         }
         self.debugger.ui(ui);
+        if let Some(shot) = &mut self.screenshot {
+            shot.frames += 1;
+            if shot.frames == 4 {
+                let slot = Arc::clone(&shot.image);
+                ui.ctx().request_screenshot(move |image| {
+                    if let Ok(mut s) = slot.lock() {
+                        *s = Some(image);
+                    }
+                });
+            }
+            let taken = shot.image.lock().ok().and_then(|mut s| s.take());
+            if let Some(image) = taken {
+                let result = write_ppm(&shot.path, &image);
+                if let Ok(mut r) = shot.result.lock() {
+                    *r = Some(result);
+                }
+                ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            ui.ctx().request_repaint();
+        }
     }
 }
 
-fn report(b: &Bench, d: &Debugger) {
+fn report(b: &Bench, d: &Session) {
     let frames: Vec<&(f64, f32)> = b.frames.iter().skip(2).collect();
     let mut wall: Vec<f64> = frames.iter().map(|f| f.0).collect();
     let mut cpu: Vec<f64> = frames.iter().map(|f| f.1 as f64).collect();

@@ -1,4 +1,5 @@
-//! A small reader of NumPy `.npy` arrays, the entries of a trace archive (docs/trace-format.md).
+//! A small reader of NumPy `.npy` arrays, the members of a trace archive (docs/trace-format.md);
+//! archive.rs reads them from the zip within its limits, header first.
 //!
 //! The format is a magic string, a version, a Python-dict text header (`descr`, `fortran_order`,
 //! `shape`) and the raw data. The trace writer only produces little-endian, C-order, unpickled
@@ -41,25 +42,26 @@ pub fn item_size(descr: &str) -> Option<usize> {
     }
 }
 
-/// Parse a whole `.npy` file.
-pub fn parse(bytes: &[u8]) -> Result<RawArray, NpyError> {
-    if bytes.len() < 10 || &bytes[..6] != MAGIC {
+/// The header length a `.npy` file's first 10 bytes announce (version 2 and 3 read two more
+/// bytes from `rest`); the second value is how many bytes precede the header.
+pub fn header_length(head: &[u8; 10], rest: &mut impl std::io::Read) -> Result<(usize, usize), NpyError> {
+    if head[..6] != *MAGIC {
         return err("not a .npy array (bad magic)");
     }
-    let major = bytes[6];
-    let (header_len, start): (usize, usize) = match major {
-        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+    match head[6] {
+        1 => Ok((u16::from_le_bytes([head[8], head[9]]) as usize, 10)),
         2 | 3 => {
-            if bytes.len() < 12 {
-                return err("truncated .npy header");
-            }
-            (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12)
+            let mut more = [0u8; 2];
+            rest.read_exact(&mut more).map_err(|_| NpyError("truncated .npy header".into()))?;
+            Ok((u32::from_le_bytes([head[8], head[9], more[0], more[1]]) as usize, 12))
         }
-        v => return err(format!(".npy format version {v} is not supported")),
-    };
-    let end = start.checked_add(header_len).filter(|&e| e <= bytes.len());
-    let Some(end) = end else { return err("truncated .npy header") };
-    let header = std::str::from_utf8(&bytes[start..end]).map_err(|_| NpyError("the .npy header is not text".into()))?;
+        v => err(format!(".npy format version {v} is not supported")),
+    }
+}
+
+/// The dtype and shape of a `.npy` text header (the Python dict literal after the length).
+pub fn parse_header(bytes: &[u8]) -> Result<(String, Vec<usize>), NpyError> {
+    let header = std::str::from_utf8(bytes).map_err(|_| NpyError("the .npy header is not text".into()))?;
     let descr = dict_value(header, "descr").ok_or_else(|| NpyError(format!("no descr in .npy header {header:?}")))?;
     let descr = descr.trim_matches(|c| c == '\'' || c == '"').to_string();
     let fortran = dict_value(header, "fortran_order").ok_or_else(|| NpyError("no fortran_order in .npy header".into()))?;
@@ -68,9 +70,23 @@ pub fn parse(bytes: &[u8]) -> Result<RawArray, NpyError> {
     }
     let shape_text = dict_value(header, "shape").ok_or_else(|| NpyError("no shape in .npy header".into()))?;
     let shape = parse_shape(shape_text)?;
-    let Some(size) = item_size(&descr) else {
+    if item_size(&descr).is_none() {
         return err(format!("dtype {descr} is not supported (big-endian, object or unknown)"));
+    }
+    Ok((descr, shape))
+}
+
+/// Parse a whole `.npy` file held in memory.
+pub fn parse(bytes: &[u8]) -> Result<RawArray, NpyError> {
+    let Some(head) = bytes.get(..10).and_then(|h| <&[u8; 10]>::try_from(h).ok()) else {
+        return err(if bytes.starts_with(&MAGIC[..bytes.len().min(6)]) && bytes.len() >= 6 { "truncated .npy header" } else { "not a .npy array (bad magic)" });
     };
+    let mut rest = bytes.get(10..).unwrap_or(&[]);
+    let (header_len, start) = header_length(head, &mut rest)?;
+    let end = start.checked_add(header_len).filter(|&e| e <= bytes.len());
+    let Some(end) = end else { return err("truncated .npy header") };
+    let (descr, shape) = parse_header(&bytes[start..end])?;
+    let size = item_size(&descr).unwrap_or(1);
     let count = shape.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d));
     let needed = count.and_then(|c| c.checked_mul(size));
     let Some(needed) = needed else { return err("the .npy shape overflows") };

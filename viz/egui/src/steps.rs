@@ -1,39 +1,50 @@
-//! The step model, shared with the Python visualizer (viz/steps.py): a PLOC run is the sequence
-//! `morton`, `sort`, then per iteration k `search`, `merge`, `compaction`, then `collapse` when
-//! the trace holds collapse arrays. A step is a name and an iteration (or none). The names are the
-//! paper's and the trace's; the UI shows exactly these.
+//! The step model, shared with the Python visualizers: a PLOC run is the sequence `morton_codes`,
+//! `sort`, then per iteration k `nearest_neighbours`, `mutual_merges`, `compaction`, then `collapse`
+//! when the trace holds collapse arrays (Algorithm 1 of Meister and Bittner 2018, then the subtree
+//! collapse). A step is a name and an iteration (or none). The names are the project's one
+//! vocabulary, `TRACE_STEPS` of reference/spec/steps.py (tests/test_vocabulary.py holds the two
+//! lists equal); the UI shows exactly these.
 
 use std::fmt;
 
+/// The trace's steps in run order, spelled as reference/spec/steps.py TRACE_STEPS.
+pub const STEP_NAMES: [&str; 6] = ["morton_codes", "sort", "nearest_neighbours", "mutual_merges", "compaction", "collapse"];
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Phase {
-    Morton,
+    MortonCodes,
     Sort,
-    Search,
-    Merge,
+    NearestNeighbours,
+    MutualMerges,
     Compaction,
     Collapse,
 }
 
 impl Phase {
+    /// Every phase, in the order of STEP_NAMES.
+    pub const ALL: [Phase; 6] = [Phase::MortonCodes, Phase::Sort, Phase::NearestNeighbours, Phase::MutualMerges, Phase::Compaction, Phase::Collapse];
+
     pub fn name(self) -> &'static str {
-        match self {
-            Phase::Morton => "morton",
-            Phase::Sort => "sort",
-            Phase::Search => "search",
-            Phase::Merge => "merge",
-            Phase::Compaction => "compaction",
-            Phase::Collapse => "collapse",
-        }
+        STEP_NAMES[self as usize]
+    }
+
+    /// The phase spelled `name` (one of STEP_NAMES).
+    pub fn from_name(name: &str) -> Option<Phase> {
+        Phase::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// Whether the step happens once per iteration of the loop (reference ITERATION_STEPS).
+    pub fn per_iteration(self) -> bool {
+        matches!(self, Phase::NearestNeighbours | Phase::MutualMerges | Phase::Compaction)
     }
 
     /// One line for the status bar: what the step does.
     pub fn what(self) -> &'static str {
         match self {
-            Phase::Morton => "Morton codes of the primitives' centroids, in the normalised frame",
+            Phase::MortonCodes => "Morton codes of the primitives' centroids, in the normalised frame",
             Phase::Sort => "primitives sorted by (Morton code, index): the first cluster array",
-            Phase::Search => "each cluster picks its nearest neighbour within radius r",
-            Phase::Merge => "mutual pairs merge into new nodes (at the lower slot)",
+            Phase::NearestNeighbours => "each cluster picks its nearest neighbour within radius r",
+            Phase::MutualMerges => "mutual pairs merge into new nodes (at the lower slot)",
             Phase::Compaction => "emptied slots are removed; survivors keep their order",
             Phase::Collapse => "bottom-up SAH costs decide which subtrees become leaves",
         }
@@ -57,9 +68,9 @@ impl fmt::Display for Step {
 
 /// Every step of a run with `iterations` iterations, in order.
 pub fn steps(iterations: usize, has_collapse: bool) -> Vec<Step> {
-    let mut out = vec![Step { phase: Phase::Morton, iteration: None }, Step { phase: Phase::Sort, iteration: None }];
+    let mut out = vec![Step { phase: Phase::MortonCodes, iteration: None }, Step { phase: Phase::Sort, iteration: None }];
     for k in 0..iterations {
-        for phase in [Phase::Search, Phase::Merge, Phase::Compaction] {
+        for phase in [Phase::NearestNeighbours, Phase::MutualMerges, Phase::Compaction] {
             out.push(Step { phase, iteration: Some(k) });
         }
     }
@@ -72,35 +83,28 @@ pub fn steps(iterations: usize, has_collapse: bool) -> Vec<Step> {
 /// The index of `step` in `steps(iterations, ..)`.
 pub fn index_of(step: Step, iterations: usize) -> usize {
     match (step.phase, step.iteration) {
-        (Phase::Morton, _) => 0,
+        (Phase::MortonCodes, _) => 0,
         (Phase::Sort, _) => 1,
-        (Phase::Search, Some(k)) => 2 + 3 * k,
-        (Phase::Merge, Some(k)) => 3 + 3 * k,
+        (Phase::NearestNeighbours, Some(k)) => 2 + 3 * k,
+        (Phase::MutualMerges, Some(k)) => 3 + 3 * k,
         (Phase::Compaction, Some(k)) => 4 + 3 * k,
         (_, _) => 2 + 3 * iterations,
     }
 }
 
 
-/// Parse a step as viz/steps.py writes it: `morton`, `sort`, `collapse` or `NAME:K` (`merge:3`);
-/// a bare integer K means `search:K`.
+/// Parse a step as the Python visualizers write it: `morton_codes`, `sort`, `collapse` or
+/// `NAME:K` (`mutual_merges:3`); a bare integer K means `nearest_neighbours:K`.
 pub fn parse(text: &str) -> Result<Step, String> {
     let text = text.trim();
     if let Ok(k) = text.parse::<usize>() {
-        return Ok(Step { phase: Phase::Search, iteration: Some(k) });
+        return Ok(Step { phase: Phase::NearestNeighbours, iteration: Some(k) });
     }
     let (name, k) = text.split_once(':').map_or((text, None), |(n, k)| (n, Some(k)));
-    let phase = match name {
-        "morton" => Phase::Morton,
-        "sort" => Phase::Sort,
-        "search" => Phase::Search,
-        "merge" => Phase::Merge,
-        "compaction" => Phase::Compaction,
-        "collapse" => Phase::Collapse,
-        _ => return Err(format!("unknown step {text:?}: expected morton, sort, search, merge, compaction or collapse")),
+    let Some(phase) = Phase::from_name(name.trim()) else {
+        return Err(format!("unknown step {text:?}: expected one of {}", STEP_NAMES.join(", ")));
     };
-    let per_iteration = matches!(phase, Phase::Search | Phase::Merge | Phase::Compaction);
-    match (per_iteration, k) {
+    match (phase.per_iteration(), k) {
         (true, Some(k)) => k
             .trim()
             .parse::<usize>()
@@ -123,13 +127,13 @@ mod tests {
         assert_eq!(
             names,
             [
-                "morton",
+                "morton_codes",
                 "sort",
-                "iteration 0 · search",
-                "iteration 0 · merge",
+                "iteration 0 · nearest_neighbours",
+                "iteration 0 · mutual_merges",
                 "iteration 0 · compaction",
-                "iteration 1 · search",
-                "iteration 1 · merge",
+                "iteration 1 · nearest_neighbours",
+                "iteration 1 · mutual_merges",
                 "iteration 1 · compaction",
                 "collapse"
             ]
@@ -142,11 +146,19 @@ mod tests {
 
     #[test]
     fn parses_the_python_spelling() {
-        assert_eq!(parse("merge:3"), Ok(Step { phase: Phase::Merge, iteration: Some(3) }));
-        assert_eq!(parse("4"), Ok(Step { phase: Phase::Search, iteration: Some(4) }));
+        assert_eq!(parse("mutual_merges:3"), Ok(Step { phase: Phase::MutualMerges, iteration: Some(3) }));
+        assert_eq!(parse("4"), Ok(Step { phase: Phase::NearestNeighbours, iteration: Some(4) }));
         assert_eq!(parse("collapse"), Ok(Step { phase: Phase::Collapse, iteration: None }));
-        assert!(parse("merge").unwrap_err().contains("needs an iteration"));
+        assert_eq!(parse("morton_codes"), Ok(Step { phase: Phase::MortonCodes, iteration: None }));
+        assert!(parse("mutual_merges").unwrap_err().contains("needs an iteration"));
         assert!(parse("sort:2").unwrap_err().contains("has no iteration"));
-        assert!(parse("split:1").unwrap_err().contains("unknown step"));
+        // The old spellings are gone: one vocabulary.
+        for old in ["merge:1", "search:0", "morton"] {
+            assert!(parse(old).unwrap_err().contains("unknown step"), "{old}");
+        }
+        for (phase, name) in Phase::ALL.iter().zip(STEP_NAMES) {
+            assert_eq!(phase.name(), name);
+            assert_eq!(Phase::from_name(name), Some(*phase));
+        }
     }
 }

@@ -1,18 +1,21 @@
-//! Reading a trace (format version 1, docs/trace-format.md; written by reference/trace.py).
+//! Reading a trace (format version 1, docs/trace-format.md; written by reference/spec/trace.py).
 //!
-//! A trace is a zip of `.npy` arrays plus `meta.json`. This mirrors `reference/archive.py`'s
-//! checks (format name, version, each array's dtype and shape against meta) and then checks every
-//! index the views follow (slots, node ids, children, leaf ranges), so a corrupt or foreign trace
-//! is refused at the door with a message naming the array, instead of panicking in a view later.
+//! A trace is a zip of `.npy` arrays plus `meta.json`, read through archive.rs within the limits of
+//! reference/spec/archive.py. Then the schema is validated before any array is used: every field
+//! of meta.json the debugger reads has its type, every array its dtype and length, every index
+//! the views follow (slots, node ids, children, leaf ranges) its range, and the child links of
+//! the binary tree and of the BVH form trees (no node with two parents, no cycle). A corrupt,
+//! hostile or foreign trace is refused at the door with one line naming the file and the array,
+//! never a panic in a view later.
 
 use std::collections::BTreeMap;
 use std::fmt;
-use std::io::{Cursor, Read};
+use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use crate::npy::{self, RawArray};
+use crate::npy::RawArray;
 
 pub const FORMAT: &str = "ploc-trace";
 pub const VERSION: i64 = 1;
@@ -38,7 +41,8 @@ impl fmt::Display for TraceError {
 
 impl std::error::Error for TraceError {}
 
-/// The build parameters recorded in meta.json (reference/config.py).
+/// The build parameters recorded in meta.json, with reference/spec/config.py's field names and
+/// values ("robust"/"paper", "1"/"adaptive"/"K", "fixed"/"grow", "all"/"nonflat").
 #[derive(Clone, Debug, PartialEq)]
 pub struct Config {
     pub radius: usize,
@@ -50,9 +54,13 @@ pub struct Config {
     /// "fixed": every iteration searches with `radius`; "grow": radius 1 for the first
     /// GROW_WARMUP iterations, then one more per iteration up to `radius`.
     pub radius_schedule: String,
+    /// Extended Morton codes (box sizes interleaved into the code).
+    pub morton_extended: bool,
+    /// "all", or "nonflat": axes whose centroids do not spread get no code bits.
+    pub morton_axes: String,
 }
 
-/// reference/config.py GROW_WARMUP.
+/// reference/spec/config.py GROW_WARMUP.
 pub const GROW_WARMUP: usize = 3;
 
 impl Config {
@@ -147,6 +155,8 @@ pub struct Trace {
     pub collapse: Option<Collapse>,
     pub bvh: Bvh,
     pub triangles: Option<Vec<[[f32; 3]; 3]>>,
+    /// Arrays this debugger does not draw (a newer writer's), kept so the diff compares them too.
+    pub extra: BTreeMap<String, RawArray>,
 }
 
 impl Trace {
@@ -185,60 +195,21 @@ impl Trace {
         if !path.is_file() {
             return Err(fail(if path.exists() { "not a file".into() } else { "file not found".into() }));
         }
-        let bytes = std::fs::read(&path).map_err(|e| fail(format!("cannot read: {e}")))?;
-        Self::from_bytes(&path, &bytes)
+        let file = std::fs::File::open(&path).map_err(|e| fail(format!("cannot read: {e}")))?;
+        Self::from_reader(&path, std::io::BufReader::new(file))
     }
 
     /// Parse a trace held in memory; `path` only names it in messages.
     pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Trace, TraceError> {
-        let fail = |message: String| TraceError { path: path.to_path_buf(), message };
-        let corrupt = |what: String| fail(format!("truncated or corrupt {FORMAT} file ({what})"));
-        let mut zip = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| corrupt(format!("not a readable zip: {e}")))?;
-        let meta_bytes = read_entry(&mut zip, "meta.json").map_err(corrupt)?;
-        let meta: Value = serde_json::from_slice(&meta_bytes).map_err(|e| corrupt(format!("meta.json: {e}")))?;
-        let format = meta.get("format").cloned().unwrap_or(Value::Null);
-        if format != Value::String(FORMAT.into()) {
-            return Err(fail(format!("not a {FORMAT} file (format is {})", python_repr(&format))));
-        }
-        match meta.get("version").and_then(Value::as_i64) {
-            Some(v) if v <= VERSION => {}
-            other => {
-                let v = other.map_or_else(|| python_repr(meta.get("version").unwrap_or(&Value::Null)), |v| v.to_string());
-                return Err(fail(format!(
-                    "{FORMAT} version {v} is newer than this debugger reads (up to {VERSION}); upgrade ploc-lab"
-                )));
-            }
-        }
-        let listed = meta.get("arrays").and_then(Value::as_object).ok_or_else(|| corrupt("meta.json has no arrays".into()))?;
-        let mut arrays = BTreeMap::new();
-        for (name, spec) in listed {
-            let (dtype, shape) = parse_spec(spec).ok_or_else(|| corrupt(format!("meta.json: bad entry for array {name}")))?;
-            let raw = read_entry(&mut zip, &format!("{name}.npy")).map_err(corrupt)?;
-            let array = npy::parse(&raw).map_err(|e| corrupt(format!("{name}.npy: {e}")))?;
-            if array.descr != dtype || array.shape != shape {
-                return Err(fail(format!(
-                    "array {name} is {}{:?}, meta says {dtype}{shape:?}",
-                    array.descr, array.shape
-                )));
-            }
-            arrays.insert(name.clone(), array);
-        }
-        Arrays { arrays, path }.into_trace(meta).map_err(fail)
+        Self::from_reader(path, Cursor::new(bytes))
     }
-}
 
-fn read_entry(zip: &mut zip::ZipArchive<Cursor<&[u8]>>, name: &str) -> Result<Vec<u8>, String> {
-    let mut entry = zip.by_name(name).map_err(|e| format!("{name}: {e}"))?;
-    let mut out = Vec::with_capacity(entry.size().min(1 << 31) as usize);
-    entry.read_to_end(&mut out).map_err(|e| format!("{name}: {e}"))?;
-    Ok(out)
-}
-
-fn parse_spec(spec: &Value) -> Option<(String, Vec<usize>)> {
-    let pair = spec.as_array()?;
-    let dtype = pair.first()?.as_str()?.to_string();
-    let shape = pair.get(1)?.as_array()?.iter().map(|d| d.as_u64().map(|d| d as usize)).collect::<Option<Vec<_>>>()?;
-    Some((dtype, shape))
+    /// Parse a trace from any seekable reader (a file is read member by member, not whole).
+    pub fn from_reader<R: std::io::Read + std::io::Seek>(path: &Path, r: R) -> Result<Trace, TraceError> {
+        let fail = |message: String| TraceError { path: path.to_path_buf(), message };
+        let archive = crate::archive::read(r, FORMAT, VERSION).map_err(fail)?;
+        Arrays { arrays: archive.arrays, path }.into_trace(archive.meta).map_err(fail)
+    }
 }
 
 /// A JSON value as Python would print it in a message (strings quoted with ').
@@ -295,8 +266,9 @@ impl Arrays<'_> {
     }
 
     fn into_trace(mut self, meta: Value) -> Result<Trace, String> {
-        let n = meta.get("primitives").and_then(Value::as_u64).filter(|&n| n >= 1).ok_or("meta.json: primitives is not a positive integer")?
-            as usize;
+        let n = meta.get("primitives").and_then(Value::as_u64).filter(|&n| n >= 1).ok_or("meta.json: primitives is not a positive integer")?;
+        crate::archive::MAX_PRIMITIVES.check(n, "meta.json: primitives")?;
+        let n = n as usize;
         let m = 2 * n - 1;
         let config = parse_config(meta.get("config").ok_or("meta.json has no config")?)?;
         let text = |key: &str| meta.get(key).and_then(Value::as_str).unwrap_or("").to_string();
@@ -314,6 +286,9 @@ impl Arrays<'_> {
         let right = self.i32s("nodes/right", m)?;
         in_range("nodes/left", &left, -1, m as i64)?;
         in_range("nodes/right", &right, -1, m as i64)?;
+        // Interior nodes 0 .. N-2 (ids by the scan, root 0), leaves N-1 .. 2N-2 in Morton order.
+        check_tree("nodes", &left, &right, |u| u >= n - 1)?;
+        check_permutation("sort/order", &order)?;
 
         let raw_offsets = self.take("iterations/offsets", &[None])?.to_i64().map_err(|e| format!("array iterations/offsets: {e}"))?;
         if raw_offsets.first() != Some(&0) || raw_offsets.windows(2).any(|w| w[1] < w[0]) {
@@ -352,6 +327,8 @@ impl Arrays<'_> {
                 new_id: self.i32s("collapse/new_id", m)?,
             };
             in_range("collapse/state", &c.state.iter().map(|&v| v as i32).collect::<Vec<_>>(), 0, 3)?;
+            in_range("collapse/collapsible", &c.collapsible.iter().map(|&v| v as i32).collect::<Vec<_>>(), 0, 2)?;
+            in_range("collapse/primitives", &c.primitives, 1, n as i64 + 1)?;
             Some(c)
         } else {
             None
@@ -370,6 +347,14 @@ impl Arrays<'_> {
         };
         in_range("bvh/left", &bvh.left, -1, b as i64)?;
         in_range("bvh/right", &bvh.right, -1, b as i64)?;
+        if b == 0 {
+            return Err("array bvh/lo is empty: a BVH has at least its root".into());
+        }
+        check_tree("bvh", &bvh.left, &bvh.right, |u| bvh.count[u] > 0)?;
+        check_permutation("bvh/prims", &bvh.prims)?;
+        if let Some(c) = &collapse {
+            in_range("collapse/new_id", &c.new_id, -1, b as i64)?;
+        }
         for (i, (&f, &c)) in bvh.first.iter().zip(&bvh.count).enumerate() {
             if c > 0 && (f < 0 || f as i64 + c as i64 > n as i64) {
                 return Err(format!("bvh node {i}: leaf range {f}..{} lies outside bvh/prims", f as i64 + c as i64));
@@ -384,7 +369,10 @@ impl Arrays<'_> {
             None
         };
 
+        // What is left are arrays this debugger does not draw: kept, so the diff compares them.
+        let extra = std::mem::take(&mut self.arrays);
         Ok(Trace {
+            extra,
             path: self.path.to_path_buf(),
             execution: text("execution"),
             created_by: text("created_by"),
@@ -422,23 +410,133 @@ fn in_range(name: &str, values: &[i32], lo: i64, hi: i64) -> Result<(), String> 
     }
 }
 
+/// The Config of meta.json, each field with reference/spec/config.py's name, type and values.
+/// Fields added after version 1 was first written (radius_schedule, morton_extended,
+/// morton_axes) default to the value that kept every older tree unchanged.
 fn parse_config(v: &Value) -> Result<Config, String> {
-    let num = |key: &str| v.get(key).and_then(Value::as_f64).ok_or(format!("meta.json: config.{key} is missing"));
-    let text = |key: &str| match v.get(key) {
-        Some(Value::String(s)) => Ok(s.clone()),
-        Some(Value::Number(n)) => Ok(n.to_string()),
-        _ => Err(format!("meta.json: config.{key} is missing")),
+    if !v.is_object() {
+        return Err(format!("meta.json: config is {}, not an object", python_repr(v)));
+    }
+    let bad = |key: &str, want: &str| format!("meta.json: config.{key} is {}, expected {want}", v.get(key).map_or("missing".into(), python_repr));
+    let int = |key: &str| v.get(key).and_then(Value::as_u64).ok_or_else(|| bad(key, "a positive integer"));
+    let positive = |key: &str| v.get(key).and_then(Value::as_f64).filter(|x| x.is_finite() && *x > 0.0).ok_or_else(|| bad(key, "a positive number"));
+    let choice = |key: &str, values: &[&str], default: Option<&str>| match (v.get(key), default) {
+        (None, Some(d)) => Ok(d.to_string()),
+        (Some(Value::String(s)), _) if values.contains(&s.as_str()) => Ok(s.clone()),
+        _ => Err(bad(key, &format!("one of {}", values.join(", ")))),
+    };
+    let radius = int("radius").and_then(|r| usize::try_from(r).ok().filter(|&r| r >= 1).ok_or_else(|| bad("radius", "a positive integer")))?;
+    let leaves = match v.get("leaves") {
+        Some(Value::String(s)) if s == "adaptive" || s.parse::<u32>().is_ok_and(|k| k >= 1) => s.clone(),
+        _ => return Err(bad("leaves", "\"adaptive\" or a leaf size \"1\", \"2\", ...")),
+    };
+    let morton_bits = match int("morton_bits") {
+        Ok(b @ (30 | 63)) => b as u32,
+        _ => return Err(bad("morton_bits", "30 or 63")),
+    };
+    let morton_extended = match v.get("morton_extended") {
+        None => false,
+        Some(Value::Bool(b)) => *b,
+        Some(_) => return Err(bad("morton_extended", "true or false")),
     };
     Ok(Config {
-        radius: num("radius")? as usize,
-        ties: text("ties")?,
-        leaves: text("leaves")?,
-        morton_bits: num("morton_bits")? as u32,
-        c_t: num("c_t")?,
-        c_i: num("c_i")?,
-        radius_schedule: match v.get("radius_schedule") {
-            None => "fixed".into(),
-            Some(_) => text("radius_schedule")?,
-        },
+        radius,
+        ties: choice("ties", &["robust", "paper"], None)?,
+        leaves,
+        morton_bits,
+        c_t: positive("c_t")?,
+        c_i: positive("c_i")?,
+        radius_schedule: choice("radius_schedule", &["fixed", "grow"], Some("fixed"))?,
+        morton_extended,
+        morton_axes: choice("morton_axes", &["all", "nonflat"], Some("all"))?,
     })
+}
+
+/// Child links that form one tree rooted at node 0: `is_leaf` nodes have no children, the others
+/// two; no node is the child of two parents or of itself, the root of none, and every node hangs
+/// below the root (so no cycle: a walk up from any node reaches 0).
+fn check_tree(name: &str, left: &[i32], right: &[i32], is_leaf: impl Fn(usize) -> bool) -> Result<(), String> {
+    let m = left.len();
+    let mut parent = vec![-1i64; m];
+    for p in 0..m {
+        let (l, r) = (left[p], right[p]);
+        match (is_leaf(p), l >= 0, r >= 0) {
+            (true, false, false) | (false, true, true) => {}
+            (true, _, _) => return Err(format!("{name}: leaf {p} has a child ({name}/left[{p}] = {l}, {name}/right[{p}] = {r})")),
+            (false, _, _) => return Err(format!("{name}: interior node {p} lacks a child ({name}/left[{p}] = {l}, {name}/right[{p}] = {r})")),
+        }
+        for c in [l, r] {
+            if c < 0 {
+                continue;
+            }
+            let c = c as usize;
+            if c == 0 {
+                return Err(format!("{name}: the root 0 is a child of node {p} (a cycle)"));
+            }
+            if parent[c] >= 0 {
+                return Err(format!("{name}: node {c} is a child of both node {} and node {p}", parent[c]));
+            }
+            parent[c] = p as i64;
+        }
+    }
+    // 0: not yet known, 1: on the walk in progress, 2: reaches the root.
+    let mut state = vec![0u8; m];
+    if m > 0 {
+        state[0] = 2;
+    }
+    let mut path = Vec::new();
+    for u in 0..m {
+        let mut v = u;
+        path.clear();
+        while state[v] == 0 {
+            state[v] = 1;
+            path.push(v);
+            if parent[v] < 0 {
+                return Err(format!("{name}: node {v} is not below the root 0 (no parent)"));
+            }
+            v = parent[v] as usize;
+        }
+        if state[v] == 1 {
+            return Err(format!("{name}: the child links of node {v} form a cycle"));
+        }
+        for &w in &path {
+            state[w] = 2;
+        }
+    }
+    Ok(())
+}
+
+/// Each of 0 .. len-1 exactly once (after in_range has bounded the values).
+fn check_permutation(name: &str, values: &[i32]) -> Result<(), String> {
+    let mut seen = vec![false; values.len()];
+    for (i, &v) in values.iter().enumerate() {
+        let slot = usize::try_from(v).ok().and_then(|v| seen.get_mut(v)).ok_or_else(|| format!("{name}[{i}] = {v} is outside 0..{}", values.len() as i64 - 1))?;
+        if *slot {
+            return Err(format!("{name}[{i}] = {v} appears twice (not a permutation)"));
+        }
+        *slot = true;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn child_links_are_one_tree() {
+        // 0 -> (1, 2), 2 -> (3, 4): a tree; leaves 1, 3, 4.
+        let leaf = |u: usize| [1, 3, 4].contains(&u);
+        assert_eq!(check_tree("t", &[1, -1, 3, -1, -1], &[2, -1, 4, -1, -1], leaf), Ok(()));
+        // A cycle away from the root where every node still has one parent: 3 -> (4, 6), 4 -> (3, 5).
+        let leaf = |u: usize| [1, 2, 5, 6].contains(&u);
+        let e = check_tree("t", &[1, -1, -1, 4, 3, -1, -1], &[2, -1, -1, 6, 5, -1, -1], leaf).unwrap_err();
+        assert!(e.contains("form a cycle"), "{e}");
+        // A node nobody points at.
+        let leaf = |u: usize| u >= 1;
+        let e = check_tree("t", &[1, -1, -1, -1], &[2, -1, -1, -1], leaf).unwrap_err();
+        assert_eq!(e, "t: node 3 is not below the root 0 (no parent)");
+        assert_eq!(check_permutation("p", &[2, 0, 1]), Ok(()));
+        assert_eq!(check_permutation("p", &[2, 2, 1]), Err("p[1] = 2 appears twice (not a permutation)".into()));
+    }
 }

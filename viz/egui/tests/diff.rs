@@ -6,7 +6,7 @@
 mod common;
 
 use common::load;
-use ploc_debugger::diff::first_divergence;
+use ploc_debugger::diff::{array_names, first_divergence};
 use ploc_debugger::steps::{Phase, Step, index_of};
 use ploc_debugger::trace::Trace;
 
@@ -66,8 +66,8 @@ fn each_step_is_found_where_it_was_planted() {
         let want = match (step, iteration) {
             ("morton", _) => 0,
             ("sort" | "boxes", _) => 1,
-            ("clusters" | "search", Some(k)) => index_of(Step { phase: Phase::Search, iteration: Some(k) }, shown),
-            ("merge", Some(k)) => index_of(Step { phase: Phase::Merge, iteration: Some(k) }, shown),
+            ("clusters" | "search", Some(k)) => index_of(Step { phase: Phase::NearestNeighbours, iteration: Some(k) }, shown),
+            ("merge", Some(k)) => index_of(Step { phase: Phase::MutualMerges, iteration: Some(k) }, shown),
             ("compaction", Some(k)) => index_of(Step { phase: Phase::Compaction, iteration: Some(k) }, shown),
             _ => index_of(Step { phase: Phase::Collapse, iteration: None }, shown),
         };
@@ -101,4 +101,108 @@ fn a_shorter_run_diverges_in_the_iteration_count() {
         t.offsets.pop();
     });
     assert_eq!((d.step.as_str(), d.field.as_str()), ("iterations", "count"), "{d}");
+}
+
+/// Flip the lowest bit of element i of a slice; false when i is past its end.
+fn flip<T: Copy>(v: &mut [T], i: usize, f: impl Fn(T) -> T) -> bool {
+    match v.get_mut(i) {
+        Some(x) => {
+            *x = f(*x);
+            true
+        }
+        None => false,
+    }
+}
+
+/// Change scalar element i of the array `name` (rows of three count three elements).
+fn mutate(t: &mut Trace, name: &str, i: usize) -> bool {
+    let f32s = |v: &mut [f32], i| flip(v, i, |x: f32| f32::from_bits(x.to_bits() ^ 1));
+    let i32s = |v: &mut [i32], i| flip(v, i, |x: i32| x ^ 1);
+    let c = t.collapse.as_mut();
+    match name {
+        "frame/exponent" => i32s(std::slice::from_mut(&mut t.exponent), i),
+        "morton/frame_lo" => f32s(&mut t.frame_lo, i),
+        "morton/frame_hi" => f32s(&mut t.frame_hi, i),
+        "morton/frame_scale" => f32s(&mut t.frame_scale, i),
+        "morton/codes" => flip(&mut t.codes, i, |x| x ^ 1),
+        "sort/order" => i32s(&mut t.order, i),
+        "nodes/lo" => f32s(t.node_lo.as_flattened_mut(), i),
+        "nodes/hi" => f32s(t.node_hi.as_flattened_mut(), i),
+        "nodes/left" => i32s(&mut t.left, i),
+        "nodes/right" => i32s(&mut t.right, i),
+        "iterations/offsets" => flip(&mut t.offsets, i, |x| x ^ 1),
+        "iterations/clusters" => i32s(&mut t.clusters, i),
+        "iterations/nn" => i32s(&mut t.nn, i),
+        "iterations/distance" => f32s(&mut t.distance, i),
+        "iterations/new_node" => i32s(&mut t.new_node, i),
+        "iterations/next_position" => i32s(&mut t.next_position, i),
+        "bvh/lo" => f32s(t.bvh.lo.as_flattened_mut(), i),
+        "bvh/hi" => f32s(t.bvh.hi.as_flattened_mut(), i),
+        "bvh/left" => i32s(&mut t.bvh.left, i),
+        "bvh/right" => i32s(&mut t.bvh.right, i),
+        "bvh/first" => i32s(&mut t.bvh.first, i),
+        "bvh/count" => i32s(&mut t.bvh.count, i),
+        "bvh/prims" => i32s(&mut t.bvh.prims, i),
+        "collapse/primitives" => i32s(&mut c.unwrap().primitives, i),
+        "collapse/area" => f32s(&mut c.unwrap().area, i),
+        "collapse/cost_leaf" => f32s(&mut c.unwrap().cost_leaf, i),
+        "collapse/cost_interior" => f32s(&mut c.unwrap().cost_interior, i),
+        "collapse/cost" => f32s(&mut c.unwrap().cost, i),
+        "collapse/collapsible" => flip(&mut c.unwrap().collapsible, i, |x| x ^ 1),
+        "collapse/state" => flip(&mut c.unwrap().state, i, |x| x ^ 1),
+        "collapse/new_id" => i32s(&mut c.unwrap().new_id, i),
+        other => panic!("the test does not know array {other}: add it here"),
+    }
+}
+
+#[test]
+fn a_change_to_any_element_of_any_array_is_reported() {
+    // Every element of every array of the teaching trace, changed one at a time (its lowest bit).
+    let a = load("teaching.trace");
+    let names = array_names(&a);
+    assert_eq!(names.len(), 31, "{names:?}");
+    let mut checked = 0;
+    for name in &names {
+        let mut i = 0;
+        loop {
+            let mut b = a.clone();
+            if !mutate(&mut b, name, i) {
+                break;
+            }
+            assert!(first_divergence(&a, &b).is_some(), "{name}[{i}] changed, yet the traces were reported identical");
+            assert!(first_divergence(&b, &a).is_some(), "{name}[{i}] changed (as A), yet reported identical");
+            i += 1;
+            checked += 1;
+        }
+        assert!(i > 0, "{name} is empty");
+    }
+    assert!(checked > 2000, "{checked} elements");
+}
+
+#[test]
+fn leaf_children_and_offsets_are_compared() {
+    let a = load("teaching.trace");
+    let leaf = a.first_leaf() + 3;
+    let mut b = a.clone();
+    b.left[leaf] = 7;
+    let d = first_divergence(&a, &b).expect("a leaf's child link differs");
+    assert_eq!(d.to_string(), format!("first divergence at step arrays, row {leaf}: nodes/left is -1 in A, 7 in B"));
+    assert_eq!(d.step_index(&a), a.iterations() * 3 + 2, "shown at the last step");
+
+    // The last offset one further than the arrays go.
+    let k = a.iterations();
+    let mut b = a.clone();
+    b.offsets[k] += 1;
+    let d = first_divergence(&a, &b).expect("the last offset differs");
+    assert_eq!((d.step.as_str(), d.field.as_str(), d.index), ("arrays", "iterations/offsets", Some(k as i64)), "{d}");
+
+    // An array only one trace holds (a newer writer's) is a divergence too.
+    let mut b = a.clone();
+    b.extra.insert("extra/weights".into(), ploc_debugger::npy::RawArray { descr: "<f4".into(), shape: vec![1], data: vec![0; 4] });
+    let d = first_divergence(&a, &b).expect("an extra array");
+    assert_eq!(d.to_string(), "first divergence at step arrays, row 0: extra/weights is '<missing array>' in A, 0.0 in B");
+    let mut c = b.clone();
+    c.extra.get_mut("extra/weights").unwrap().data = 1.5f32.to_le_bytes().to_vec();
+    let d = first_divergence(&b, &c).expect("an element of an extra array");
+    assert_eq!(d.to_string(), "first divergence at step arrays, row 0: extra/weights is 0.0 in A, 1.5 in B");
 }

@@ -1,6 +1,6 @@
 //! The model under the views, checked on the reference's own traces: the step list, the
-//! recomputed distances (bit for bit equal to what the reference recorded), and each node's
-//! place in the cluster arrays.
+//! recomputed distances (bit for bit equal to what the reference recorded), the window bound and
+//! the tie rule of every nearest neighbour, and each node's place in the cluster arrays.
 
 mod common;
 
@@ -9,7 +9,9 @@ use ploc_debugger::geometry::{distance, frame_scale};
 use ploc_debugger::lineage::{Event, Lineage};
 use ploc_debugger::steps::{Phase, Step, index_of, steps};
 
-const FIXTURES: [&str; 4] = ["teaching.trace", "random.trace", "copies.trace", "teaching-seq.trace"];
+/// Both tie rules: copies-paper.trace is 64 copies of one triangle built with ties "paper", where
+/// every distance ties and only the rule decides.
+const FIXTURES: [&str; 6] = ["teaching.trace", "random.trace", "copies.trace", "teaching-seq.trace", "teaching-r2.trace", "copies-paper.trace"];
 
 #[test]
 fn step_lists_follow_the_shared_model() {
@@ -17,8 +19,8 @@ fn step_lists_follow_the_shared_model() {
         let t = load(name);
         let s = steps(t.iterations(), t.collapse.is_some());
         assert_eq!(s.len(), 2 + 3 * t.iterations() + usize::from(t.collapse.is_some()), "{name}");
-        assert_eq!(s[0], Step { phase: Phase::Morton, iteration: None });
-        assert_eq!(s[2], Step { phase: Phase::Search, iteration: Some(0) });
+        assert_eq!(s[0], Step { phase: Phase::MortonCodes, iteration: None });
+        assert_eq!(s[2], Step { phase: Phase::NearestNeighbours, iteration: Some(0) });
     }
     assert!(load("teaching.trace").collapse.is_some(), "the teaching fixture is built with adaptive leaves");
 }
@@ -35,14 +37,24 @@ fn recomputed_distances_equal_the_recorded_ones_bit_for_bit() {
                 let (a, b) = (it.clusters[i] as usize, it.clusters[it.nn[i] as usize] as usize);
                 let d = distance(t.node_lo[a], t.node_hi[a], t.node_lo[b], t.node_hi[b], s);
                 assert_eq!(d.to_bits(), it.distance[i].to_bits(), "{name}: iteration {k}, slot {i}: {d} vs {}", it.distance[i]);
-                // The chosen neighbour is the window's minimum (ties resolved by the tie rule).
+                // The chosen neighbour lies in the window |nn - i| <= r (and is not i itself), and is
+                // the window's minimum under the trace's tie rule (design.md §2), stated here on
+                // its own: "paper" takes the lowest index; "robust" the nearer offset, then the
+                // parity (even i prefers i+1, odd i prefers i-1).
                 let r = t.config.radius_at(k);
-                for j in i.saturating_sub(r)..(i + r + 1).min(it.len()) {
-                    if j != i {
-                        let c = it.clusters[j] as usize;
-                        assert!(distance(t.node_lo[a], t.node_hi[a], t.node_lo[c], t.node_hi[c], s) >= d);
+                let nn = it.nn[i] as usize;
+                assert!(nn != i && nn.abs_diff(i) <= r, "{name}: iteration {k}, slot {i}: nn {nn} is outside the window of radius {r}");
+                let key = |j: usize| {
+                    let c = it.clusters[j] as usize;
+                    let dj = distance(t.node_lo[a], t.node_hi[a], t.node_lo[c], t.node_hi[c], s);
+                    let parity = usize::from((i % 2 == 0) != (j > i));
+                    match t.config.ties.as_str() {
+                        "paper" => (dj.to_bits(), 0, 0, j),
+                        _ => (dj.to_bits(), j.abs_diff(i), parity, 0),
                     }
-                }
+                };
+                let best = (i.saturating_sub(r)..(i + r + 1).min(it.len())).filter(|&j| j != i).min_by_key(|&j| key(j)).unwrap();
+                assert_eq!(nn, best, "{name}: iteration {k}, slot {i}: the tie rule {} picks slot {best}", t.config.ties);
                 checked += 1;
             }
         }
@@ -86,7 +98,7 @@ fn history_tells_creation_searches_and_merge() {
         assert!(matches!(h.last(), Some(Event::Collapse { .. })));
         // Breakpoints on the node stop where it is made, where it finds its pair, where it merges.
         let touched = l.touching_steps(&t, node);
-        let merge_step = index_of(Step { phase: Phase::Merge, iteration: Some(l.merged[node] as usize) }, k);
+        let merge_step = index_of(Step { phase: Phase::MutualMerges, iteration: Some(l.merged[node] as usize) }, k);
         assert!(touched.contains(&merge_step) && touched.contains(&(merge_step - 1)));
     }
 }

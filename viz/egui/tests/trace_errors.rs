@@ -1,12 +1,14 @@
-//! A missing, truncated, corrupt, foreign or newer-version trace gives a clear error naming the
-//! file and what is wrong, never a panic (issue: "Errors"); the window shows the same message.
+//! A missing, truncated, corrupt, foreign, newer-version or schema-breaking trace gives a clear
+//! one-line error naming the file and what is wrong, never a panic (the contract of
+//! docs/trace-format.md and the reading boundary of design.md §4); the window shows the same
+//! message. Hostile sizes and the limits are tests/limits.rs.
 
 mod common;
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
 use common::{fixture, poke_i32, rewrite, rewrite_meta, temp_dir};
-use ploc_debugger::app::Debugger;
+use ploc_debugger::session::Session;
 use ploc_debugger::diff::first_divergence;
 use ploc_debugger::trace::Trace;
 
@@ -89,7 +91,10 @@ fn foreign_or_inconsistent_archives() {
 
     rewrite_meta(&src, &p, |m| m["arrays"]["sort/order"][1] = serde_json::json!([3]));
     let e = error_of(&p);
-    assert!(e.contains("array sort/order is <i4[40], meta says <i4[3]"), "{e}");
+    assert!(e.contains("member sort/order.npy claims 288 bytes for <i4[3] (12 data bytes)"), "{e}");
+    rewrite_meta(&src, &p, |m| m["arrays"]["sort/order"][1] = serde_json::json!([41]));
+    let e = error_of(&p);
+    assert!(e.contains("member sort/order.npy: the .npy header says <i4[40], meta.json says <i4[41]"), "{e}");
 
     rewrite(&src, &p, |name, _| (name == "meta.json").then(|| b"{not json".to_vec()));
     assert!(error_of(&p).contains("meta.json"));
@@ -116,17 +121,78 @@ fn foreign_or_inconsistent_archives() {
         q
     };
     let e = error_of(&entries_without("iterations/clusters.npy"));
-    assert!(e.contains("truncated or corrupt ploc-trace file (iterations/clusters.npy"), "{e}");
+    assert!(e.contains("truncated or corrupt ploc-trace file (member iterations/clusters.npy declared in meta.json is missing)"), "{e}");
 }
 
 #[test]
 fn the_window_shows_the_error_instead_of_panicking() {
     let dir = temp_dir("window");
-    let d = Debugger::open(&dir.join("absent.trace"), None);
+    let d = Session::open(&dir.join("absent.trace"), None);
     assert!(d.a.is_none());
     assert_eq!(d.errors.len(), 1);
     assert!(d.errors[0].ends_with("absent.trace: file not found"));
     // B failing also keeps the window on the message.
-    let d = Debugger::open(&fixture("teaching.trace"), Some(&dir.join("absent-b.trace")));
+    let d = Session::open(&fixture("teaching.trace"), Some(&dir.join("absent-b.trace")));
     assert!(d.a.is_none() && d.errors[0].contains("absent-b.trace"));
+}
+
+/// The teaching fixture with one int32 of one array replaced.
+fn poked(dir: &std::path::Path, array: &str, index: usize, value: i32) -> std::path::PathBuf {
+    let p = dir.join(format!("{}-{index}.trace", array.replace('/', "-")));
+    let member = format!("{array}.npy");
+    rewrite(&fixture("teaching.trace"), &p, |name, bytes| (name == member).then(|| poke_i32(bytes, index, value)));
+    p
+}
+
+#[test]
+fn child_links_must_form_one_tree() {
+    // teaching: 40 primitives, interior nodes 0 .. 38, leaves 39 .. 78.
+    let dir = temp_dir("tree");
+    let t = Trace::load(fixture("teaching.trace")).unwrap();
+    let e = error_of(&poked(&dir, "nodes/left", 5, 0));
+    assert!(e.ends_with("nodes: the root 0 is a child of node 5 (a cycle)"), "{e}");
+    // Node 5 takes node 7's left child as its own: that child now has two parents.
+    let e = error_of(&poked(&dir, "nodes/left", 5, t.left[7]));
+    assert!(e.contains(&format!("nodes: node {} is a child of both node 5 and node 7", t.left[7])) || e.contains("is a child of both"), "{e}");
+    let e = error_of(&poked(&dir, "nodes/right", 45, 3));
+    assert!(e.ends_with("nodes: leaf 45 has a child (nodes/left[45] = -1, nodes/right[45] = 3)"), "{e}");
+    let e = error_of(&poked(&dir, "nodes/right", 2, -1));
+    assert!(e.contains("nodes: interior node 2 lacks a child"), "{e}");
+    let e = error_of(&poked(&dir, "bvh/left", 0, 0));
+    assert!(e.contains("bvh: the root 0 is a child of node 0 (a cycle)"), "{e}");
+    let e = error_of(&poked(&dir, "sort/order", 1, t.order[0]));
+    assert!(e.ends_with(&format!("sort/order[1] = {} appears twice (not a permutation)", t.order[0])), "{e}");
+    let e = error_of(&poked(&dir, "bvh/prims", 3, 40));
+    assert!(e.ends_with("bvh/prims[3] = 40 is outside 0..39"), "{e}");
+}
+
+#[test]
+fn meta_fields_are_typed() {
+    let dir = temp_dir("meta");
+    let src = fixture("teaching.trace");
+    let p = dir.join("m.trace");
+    let cases: Vec<(Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
+        (Box::new(|m| m["version"] = true.into()), "ploc-trace version True is not a positive integer"),
+        (Box::new(|m| m["version"] = 1.5.into()), "ploc-trace version 1.5 is not a positive integer"),
+        (Box::new(|m| m["primitives"] = "40".into()), "meta.json: primitives is not a positive integer"),
+        (Box::new(|m| m["primitives"] = serde_json::json!(10_000_000_000u64)), "meta.json: primitives 10000000000 exceeds the limit of 50000000 primitives"),
+        (Box::new(|m| m["config"] = serde_json::json!([])), "meta.json: config is [], not an object"),
+        (Box::new(|m| m["config"]["radius"] = "14".into()), "meta.json: config.radius is '14', expected a positive integer"),
+        (Box::new(|m| m["config"]["radius"] = 0.into()), "meta.json: config.radius is 0, expected a positive integer"),
+        (Box::new(|m| m["config"]["morton_bits"] = 31.into()), "meta.json: config.morton_bits is 31, expected 30 or 63"),
+        (Box::new(|m| m["config"]["ties"] = "random".into()), "meta.json: config.ties is 'random', expected one of robust, paper"),
+        (Box::new(|m| m["config"]["morton_axes"] = 3.into()), "meta.json: config.morton_axes is 3, expected one of all, nonflat"),
+        (Box::new(|m| m["config"]["morton_extended"] = "yes".into()), "meta.json: config.morton_extended is 'yes', expected true or false"),
+        (Box::new(|m| m["config"]["c_t"] = (-3.0).into()), "meta.json: config.c_t is -3.0, expected a positive number"),
+        (Box::new(|m| m["config"]["leaves"] = 4.into()), "meta.json: config.leaves is 4, expected \"adaptive\""),
+        (Box::new(|m| m["iterations"] = 3.into()), "meta.json says 3 iterations, iterations/offsets holds 9"),
+    ];
+    for (edit, message) in cases {
+        rewrite_meta(&src, &p, &*edit);
+        let e = error_of(&p);
+        assert!(e.contains(message), "{e}\n  expected: {message}");
+    }
+    // The Config reads with Python's field names and values.
+    let t = Trace::load(&src).unwrap();
+    assert_eq!((t.config.radius_schedule.as_str(), t.config.morton_extended, t.config.morton_axes.as_str()), ("fixed", false, "all"));
 }

@@ -10,8 +10,11 @@ use common::{fixture, load};
 use egui::{Event, Modifiers, PointerButton, Pos2};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use ploc_debugger::app::{Debugger, Run};
+use ploc_debugger::app::Debugger;
+use ploc_debugger::session::{Run, Session};
 use ploc_debugger::steps::{Phase, Step, index_of};
+use ploc_debugger::views::memory::Side;
+use ploc_debugger::views::{scene, strip};
 
 fn harness(d: Debugger) -> Harness<'static, Debugger> {
     let mut h = Harness::builder().with_size([1400.0, 900.0]).with_theme(egui::Theme::Light).build_ui_state(|ui, d: &mut Debugger| d.ui(ui), d);
@@ -21,11 +24,11 @@ fn harness(d: Debugger) -> Harness<'static, Debugger> {
 
 fn open(name: &str) -> Debugger {
     let d = Debugger::open(&fixture(name), None);
-    assert!(d.errors.is_empty(), "{:?}", d.errors);
+    assert!(d.session.errors.is_empty(), "{:?}", d.session.errors);
     d
 }
 
-fn at(d: &Debugger, phase: Phase, k: usize) -> usize {
+fn at(d: &Session, phase: Phase, k: usize) -> usize {
     index_of(Step { phase, iteration: Some(k) }, d.iterations())
 }
 
@@ -33,6 +36,18 @@ fn click(h: &mut Harness<'_, Debugger>, label: &str) {
     h.get_by_label(label).scroll_to_me();
     h.run();
     h.get_by_label(label).click();
+    h.run();
+}
+
+/// Type `text` into the field captioned `caption`, replacing what it held, as a user would.
+fn type_into(h: &mut Harness<'_, Debugger>, caption: &str, text: &str) {
+    h.get_by_label(caption).scroll_to_me();
+    h.run();
+    h.get_by_label(caption).focus();
+    h.run();
+    h.key_press_modifiers(Modifiers::COMMAND, egui::Key::A);
+    h.run();
+    h.get_by_label(caption).type_text(text);
     h.run();
 }
 
@@ -48,158 +63,157 @@ fn click_at(h: &mut Harness<'_, Debugger>, pos: Pos2) {
 #[test]
 fn stepping_by_step_and_iteration() {
     let mut h = harness(open("teaching.trace"));
-    assert_eq!(h.state().step, 0);
-    h.get_by_label("morton");
+    assert_eq!(h.state().session.step, 0);
+    h.get_by_label("morton_codes");
     click(&mut h, "Step ▶");
-    assert_eq!(h.state().step, 1);
+    assert_eq!(h.state().session.step, 1);
     h.get_by_label("sort");
     click(&mut h, "Iteration ▶▶");
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, 0));
-    h.get_by_label("iteration 0 · search");
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 0));
+    h.get_by_label("iteration 0 · nearest_neighbours");
     click(&mut h, "Iteration ▶▶");
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, 1));
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 1));
     click(&mut h, "◀ Step");
-    assert_eq!(h.state().step, at(h.state(), Phase::Compaction, 0));
+    assert_eq!(h.state().session.step, at(h.state(), Phase::Compaction, 0));
     click(&mut h, "◀◀ Iteration");
-    assert_eq!(h.state().step, 1, "back before iteration 0 is the sort");
+    assert_eq!(h.state().session.step, 1, "back before iteration 0 is the sort");
     h.key_press(egui::Key::ArrowRight);
     h.run();
-    assert_eq!(h.state().step, 2);
+    assert_eq!(h.state().session.step, 2);
     h.key_press_modifiers(Modifiers::SHIFT, egui::Key::ArrowRight);
     h.run();
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, 1));
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 1));
     click(&mut h, "Last ⏭");
-    assert_eq!(h.state().current().unwrap().phase, Phase::Collapse);
+    assert_eq!(h.state().session.current().unwrap().phase, Phase::Collapse);
     h.get_by_label("collapse");
     click(&mut h, "⏮ First");
-    assert_eq!(h.state().step, 0);
+    assert_eq!(h.state().session.step, 0);
 }
 
 #[test]
 fn jump_to_a_step_or_iteration() {
     let mut h = harness(open("teaching.trace"));
-    h.state_mut().inputs.goto = "merge:3".into();
+    type_into(&mut h, "Go to", "mutual_merges:3");
     click(&mut h, "Go");
-    assert_eq!(h.state().step, at(h.state(), Phase::Merge, 3));
-    h.get_by_label("iteration 3 · merge");
-    h.state_mut().inputs.goto = "5".into();
+    assert_eq!(h.state().session.step, at(h.state(), Phase::MutualMerges, 3));
+    h.get_by_label("iteration 3 · mutual_merges");
+    type_into(&mut h, "Go to", "5");
     click(&mut h, "Go");
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, 5));
-    h.state_mut().inputs.goto = "split:1".into();
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 5));
+    type_into(&mut h, "Go to", "merge:1");
     click(&mut h, "Go");
     h.get_by_label_contains("unknown step");
-    h.state_mut().inputs.goto = "search:999".into();
+    type_into(&mut h, "Go to", "nearest_neighbours:999");
     click(&mut h, "Go");
     h.get_by_label_contains("is not in this trace");
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, 5));
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 5));
 }
 
 #[test]
 fn play_and_pause() {
     let mut h = harness(open("teaching.trace"));
-    h.state_mut().speed = 8.0;
+    h.state_mut().session.playback.speed = 8.0;
     h.get_by_label("▶ Play").click();
     h.run_steps(12);
-    assert!(h.state().playing);
-    let moved = h.state().step;
+    assert!(h.state().session.playback.playing);
+    let moved = h.state().session.step;
     assert!(moved >= 2, "played {moved} steps");
     h.get_by_label("⏸ Pause").click();
     h.run();
-    assert!(!h.state().playing);
-    let stopped = h.state().step;
+    assert!(!h.state().session.playback.playing);
+    let stopped = h.state().session.step;
     h.run_steps(8);
-    assert_eq!(h.state().step, stopped);
+    assert_eq!(h.state().session.step, stopped);
 }
 
 #[test]
 fn breakpoints_stop_playback_and_continue() {
     let mut h = harness(open("teaching.trace"));
-    h.state_mut().inputs.iteration_breakpoint = "3".into();
+    type_into(&mut h, "stop at iteration", "3");
     click(&mut h, "Add iteration breakpoint");
     h.get_by_label("iteration 3 ✖");
     click(&mut h, "Continue ⏩");
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, 3));
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 3));
     h.get_by_label_contains("breakpoint: iteration 3");
 
     // A node breakpoint: the merge that creates the node, the search that pairs it, its merge.
     let (node, created, merged) = {
-        let run = h.state().a.as_ref().unwrap();
+        let run = h.state().session.a.as_ref().unwrap();
         let l = &run.lineage;
         let node = (0..run.trace.first_leaf()).find(|&u| l.created[u] >= 4 && l.merged[u] > l.created[u] + 1).unwrap();
         (node, l.created[node] as usize, l.merged[node] as usize)
     };
-    h.state_mut().breakpoints.iterations.clear();
-    h.state_mut().inputs.node_breakpoint = node.to_string();
+    h.state_mut().session.breakpoints.iterations.clear();
+    type_into(&mut h, "stop when node", &node.to_string());
     click(&mut h, "Add node breakpoint");
     click(&mut h, "Continue ⏩");
-    assert_eq!(h.state().step, at(h.state(), Phase::Merge, created));
-    h.get_by_label_contains(&format!("node {node} is touched at iteration {created} · merge"));
+    assert_eq!(h.state().session.step, at(h.state(), Phase::MutualMerges, created));
+    h.get_by_label_contains(&format!("node {node} is touched at iteration {created} · mutual_merges"));
     click(&mut h, "Continue ⏩");
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, merged));
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, merged));
 
     // Playback stops at a breakpoint too.
-    h.state_mut().breakpoints.nodes.clear();
+    h.state_mut().session.breakpoints.nodes.clear();
     click(&mut h, "⏮ First");
-    h.state_mut().inputs.iteration_breakpoint = "2".into();
+    type_into(&mut h, "stop at iteration", "2");
     click(&mut h, "Add iteration breakpoint");
-    h.state_mut().speed = 20.0;
+    h.state_mut().session.playback.speed = 20.0;
     h.get_by_label("▶ Play").click();
     for _ in 0..200 {
         h.step();
-        if !h.state().playing {
+        if !h.state().session.playback.playing {
             break;
         }
     }
-    assert!(!h.state().playing);
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, 2));
+    assert!(!h.state().session.playback.playing);
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 2));
 
     // "stop at the collapse".
-    h.state_mut().breakpoints.iterations.clear();
+    h.state_mut().session.breakpoints.iterations.clear();
     click(&mut h, "stop at the collapse");
-    assert!(h.state().breakpoints.collapse);
+    assert!(h.state().session.breakpoints.collapse);
     click(&mut h, "Continue ⏩");
-    assert_eq!(h.state().current().unwrap().phase, Phase::Collapse);
+    assert_eq!(h.state().session.current().unwrap().phase, Phase::Collapse);
     h.get_by_label_contains("breakpoint: the collapse");
 }
 
 #[test]
 fn selecting_shows_the_history_and_links_the_views() {
     let mut h = harness(open("teaching.trace"));
-    h.state_mut().inputs.goto = "search:2".into();
+    type_into(&mut h, "Go to", "nearest_neighbours:2");
     click(&mut h, "Go");
-    h.state_mut().inputs.select = "60".into();
+    type_into(&mut h, "node", "60");
     click(&mut h, "Select");
-    assert_eq!(h.state().selection, Some(60));
+    assert_eq!(h.state().session.selection, Some(60));
     h.get_by_label("History of node 60");
     let window = {
-        let run = h.state().a.as_ref().unwrap();
+        let run = h.state().session.a.as_ref().unwrap();
         let (_, s) = run.lineage.holder(&run.trace, 60, 2).unwrap();
         let c = run.trace.cluster_count(2);
         format!("search window: slots {} .. {} (r = 14)", s.saturating_sub(14), (s + 14).min(c - 1))
     };
     h.get_by_label(&window);
     // A history line jumps to its step.
-    h.get_by_label_contains("iteration 0 · search: slot").scroll_to_me();
+    h.get_by_label_contains("iteration 0 · nearest_neighbours: slot").scroll_to_me();
     h.run();
-    h.get_by_label_contains("iteration 0 · search: slot").click();
+    h.get_by_label_contains("iteration 0 · nearest_neighbours: slot").click();
     h.run();
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, 0));
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 0));
     // A parent link selects the parent.
-    let parent = h.state().a.as_ref().unwrap().lineage.parent[60];
+    let parent = h.state().session.a.as_ref().unwrap().lineage.parent[60];
     click(&mut h, &format!("node {parent}"));
-    assert_eq!(h.state().selection, Some(parent as usize));
+    assert_eq!(h.state().session.selection, Some(parent as usize));
 }
 
 #[test]
 fn clicking_the_scene_or_the_strip_selects_a_cluster() {
     let mut h = harness(open("teaching.trace"));
-    h.state_mut().inputs.goto = "search:1".into();
+    type_into(&mut h, "Go to", "nearest_neighbours:1");
     click(&mut h, "Go");
     let (node, pos) = {
-        let d = h.state();
-        let run = d.a.as_ref().unwrap();
+        let run = h.state().session.a.as_ref().unwrap();
         let t = &run.trace;
-        let cam = d.scene.last_camera.unwrap();
+        let cam = scene::last_camera(&h.ctx, Side::A).unwrap();
         let array = t.iteration(1).clusters;
         // The cluster whose box is largest on screen, clicked at its centre.
         let node = *array.iter().max_by(|&&a, &&b| {
@@ -209,18 +223,17 @@ fn clicking_the_scene_or_the_strip_selects_a_cluster() {
         (node, cam.boxed(t.node_lo[node], t.node_hi[node]).center())
     };
     click_at(&mut h, pos);
-    let chosen = h.state().selection.expect("a click on a box selects a cluster");
+    let chosen = h.state().session.selection.expect("a click on a box selects a cluster");
     {
-        let d = h.state();
-        let t = &d.a.as_ref().unwrap().trace;
-        let r = d.scene.last_camera.unwrap().boxed(t.node_lo[chosen], t.node_hi[chosen]);
+        let t = &h.state().session.a.as_ref().unwrap().trace;
+        let r = scene::last_camera(&h.ctx, Side::A).unwrap().boxed(t.node_lo[chosen], t.node_hi[chosen]);
         assert!(r.expand(2.0).contains(pos), "selected node {chosen} (largest was {node}) lies under the click");
     }
     // The strip: slot 4 of iteration 1's array.
-    let pos = h.state().strip.slot_center(4).unwrap();
+    let pos = strip::slot_center(&h.ctx, Side::A, 4).unwrap();
     click_at(&mut h, pos);
-    let want = h.state().a.as_ref().unwrap().trace.iteration(1).clusters[4] as usize;
-    assert_eq!(h.state().selection, Some(want));
+    let want = h.state().session.a.as_ref().unwrap().trace.iteration(1).clusters[4] as usize;
+    assert_eq!(h.state().session.selection, Some(want));
     h.get_by_label(&format!("History of node {want}"));
 }
 
@@ -233,15 +246,15 @@ fn diff_jumps_to_the_first_divergence_and_shows_both_sides() {
     let o = b.offsets[k];
     b.nn[o + slot] = if b.nn[o + slot] == 0 { 1 } else { 0 };
     b.execution = "planted".into();
-    let d = Debugger::from_runs(Some(Run::from_trace(a, Instant::now())), Some(Run::from_trace(b, Instant::now())));
+    let d = Debugger::new(Session::from_runs(Some(Run::from_trace(a, Instant::now())), Some(Run::from_trace(b, Instant::now()))));
     let mut h = harness(d);
     h.get_by_label("Diff A / B");
     let message = "first divergence at iteration 2, step search, cluster 6: nn is";
     assert!(h.query_all_by_label_contains(message).count() >= 1);
     click(&mut h, "Jump to first divergence");
-    assert_eq!(h.state().step, at(h.state(), Phase::Search, 2));
-    let want = h.state().a.as_ref().unwrap().trace.iteration(2).clusters[slot] as usize;
-    assert_eq!(h.state().selection, Some(want), "the diverging cluster is selected");
+    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 2));
+    let want = h.state().session.a.as_ref().unwrap().trace.iteration(2).clusters[slot] as usize;
+    assert_eq!(h.state().session.selection, Some(want), "the diverging cluster is selected");
     h.get_by_label_contains("at the first divergence: ");
 
     let same = Debugger::open(&fixture("teaching.trace"), Some(&fixture("teaching-seq.trace")));
@@ -256,24 +269,24 @@ fn errors_are_shown_in_the_window() {
     h.get_by_label("The trace could not be opened");
     h.get_by_label_contains("missing.trace: file not found");
     // Opening a good trace from the window replaces the message.
-    h.state_mut().inputs.open = fixture("random.trace").display().to_string();
+    type_into(&mut h, "trace", &fixture("random.trace").display().to_string());
     click(&mut h, "Open");
-    assert!(h.state().a.is_some());
-    h.get_by_label("morton");
+    assert!(h.state().session.a.is_some());
+    h.get_by_label("morton_codes");
 }
 
 #[test]
 fn every_step_of_every_fixture_draws() {
     for name in ["teaching.trace", "random.trace", "copies.trace"] {
         let mut d = open(name);
-        d.select(Some(d.a.as_ref().unwrap().trace.first_leaf() + 3));
+        d.session.select(Some(d.session.a.as_ref().unwrap().trace.first_leaf() + 3));
         let mut h = harness(d);
-        let n = h.state().step_count();
+        let n = h.state().session.step_count();
         for i in 0..n {
-            h.state_mut().go_to(i);
+            h.state_mut().session.go_to(i);
             h.run();
         }
-        assert_eq!(h.state().step, n - 1);
+        assert_eq!(h.state().session.step, n - 1);
     }
 }
 
@@ -295,12 +308,12 @@ fn a_broken_trace_from_a_buggy_build_still_draws() {
     t.new_node[o] = t.new_node[t.offsets[0]].max(0);
     t.left[0] = 1;
     t.left[1] = 0;
-    let mut d = Debugger::from_runs(Some(Run::from_trace(t, Instant::now())), None);
+    let mut d = Debugger::new(Session::from_runs(Some(Run::from_trace(t, Instant::now())), None));
     for node in [0, 1, 5, 50, 78] {
-        d.select(Some(node));
+        d.session.select(Some(node));
         let mut h = harness(d);
-        for i in 0..h.state().step_count() {
-            h.state_mut().go_to(i);
+        for i in 0..h.state().session.step_count() {
+            h.state_mut().session.go_to(i);
             h.run();
         }
         d = h.into_state();

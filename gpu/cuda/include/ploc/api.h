@@ -17,7 +17,7 @@
 #include "bvh.h"
 #include "config.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 // Called after each PLOC iteration (native) or each batch of iterations (CUDA) with the number
 // of clusters left; an exception thrown from it aborts the build cleanly.
@@ -79,4 +79,4 @@ BenchResult bench(const float* boxes, size_t n, const Config& config, int repeat
 std::string device_description();
 double device_bandwidth_gbs();
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

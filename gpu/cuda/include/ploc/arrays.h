@@ -16,7 +16,7 @@
 #include "errors.h"
 #include "system.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 struct FreeDeleter {
   void operator()(void* p) const noexcept { std::free(p); }
@@ -58,4 +58,4 @@ class HostArray {
   size_t size_ = 0;
 };
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

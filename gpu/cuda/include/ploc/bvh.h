@@ -8,7 +8,7 @@
 #include "arrays.h"
 #include "morton.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 // The canonical layout: root 0, children after parents, leaves own prims[first : first + count].
 struct Bvh {
@@ -41,8 +41,29 @@ struct Trace {
   HostArray<uint8_t> collapsible, state;
 };
 
-struct Timings {  // milliseconds per stage (host clock; device events in the CUDA backend)
-  double morton = 0, sort = 0, clustering = 0, collapse = 0, download = 0, total = 0;
+// Milliseconds per step, named as ploc/reference/spec/steps.py names them: a field per step or
+// fused pass, spelled in `visit` exactly as the Python timers are keyed ("+" joins the steps
+// one pass does). Host clock between synchronised stages; inside the CUDA iteration loop, CUDA
+// events around the kernels of each step (device/iterate_cuda.cuh). `total` is the whole
+// build_full call, so total minus the steps is the input copy and the results' download.
+struct Timings {
+  double boxes = 0;               // the input in the backend's memory, checked (its magnitude: the frame)
+  double morton_codes = 0;        // centroid bounds, the Morton frame and the codes
+  double sort = 0;                // the sort by (code, index) and the first cluster array
+  double nearest_neighbours = 0;  // every iteration's search, summed
+  double mutual_merges_compaction = 0;  // every iteration's flag scan, merges and compaction, summed
+  double collapse = 0;
+  double total = 0;
+  template <class F>
+  void visit(F&& f) const {
+    f("boxes", boxes);
+    f("morton_codes", morton_codes);
+    f("sort", sort);
+    f("nearest_neighbours", nearest_neighbours);
+    f("mutual_merges+compaction", mutual_merges_compaction);
+    f("collapse", collapse);
+    f("total", total);
+  }
 };
 
 struct BuildOutput {
@@ -56,4 +77,4 @@ struct BuildOutput {
   std::vector<int32_t> batch_begin;  // iteration t created the node ids [batch_begin[t+1], batch_begin[t])
 };
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

@@ -7,7 +7,9 @@
 #include <stdexcept>
 #include <string>
 
-namespace ploc {
+#include "system.h"
+
+PLOC_NAMESPACE_BEGIN
 
 struct DeviceError : std::runtime_error {
   using std::runtime_error::runtime_error;
@@ -18,4 +20,4 @@ struct OutOfMemory : DeviceError {
   using DeviceError::DeviceError;
 };
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

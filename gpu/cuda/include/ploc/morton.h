@@ -15,7 +15,7 @@
 
 #include "system.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 // Per-scene numbers every execution must agree on (morton.MortonFrame), in the normalised frame.
 struct MortonFrame {
@@ -151,4 +151,4 @@ PLOC_HD uint64_t morton_code(float cx, float cy, float cz, float size, const Mor
   return insert_size_bits(code, quantise(size, 0.0f, f.size_scale, f.size_bits), f.size_bits, k);
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

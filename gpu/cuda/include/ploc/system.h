@@ -26,10 +26,31 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace ploc {
+// Each backend's symbols live in an inline namespace of their own, ploc::cuda or ploc::native:
+// the two libraries define the same names with different layouts (Context, DeviceArray, every
+// kernel functor), so without it a program linking both, or two Python modules loaded into one
+// process with shared symbols, would break the one-definition rule. Callers write ploc::build
+// and get the backend they link; a program linking both can name ploc::cuda::build and
+// ploc::native::build. The CUDA library's CMake target defines PLOC_BACKEND_CUDA for itself and
+// its users, so a g++ translation unit calling it (module.cpp, the example) opens the namespace
+// nvcc compiled it in.
+#if PLOC_CUDA || defined(PLOC_BACKEND_CUDA)
+#define PLOC_NAMESPACE_BEGIN \
+  namespace ploc {           \
+  inline namespace cuda {
+#else
+#define PLOC_NAMESPACE_BEGIN \
+  namespace ploc {           \
+  inline namespace native {
+#endif
+#define PLOC_NAMESPACE_END \
+  }                        \
+  }
+
+PLOC_NAMESPACE_BEGIN
 #if PLOC_CUDA
 constexpr const char* kBackend = "cuda";
 #else
 constexpr const char* kBackend = "native";
 #endif
-}  // namespace ploc
+PLOC_NAMESPACE_END

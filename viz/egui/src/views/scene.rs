@@ -10,8 +10,9 @@ use std::sync::Arc;
 
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Stroke, Ui, pos2, vec2};
 
-use crate::app::{Reply, Run};
+use crate::session::{Action, Reply, Run, Session};
 use crate::steps::{Phase, Step};
+use crate::views::memory::{self, Side};
 use crate::trace::STATE_LEAF;
 use crate::views::colors::{self, with_alpha};
 use crate::views::paint::{DensityGrid, MeshBuilder, paint_texture, ramp};
@@ -25,18 +26,18 @@ const MAX_ARROWS: usize = 4000;
 const MAX_OUTLINES: usize = 12_000;
 const MAX_TRIANGLES: usize = 40_000;
 
-pub struct SceneState {
-    /// Index into AXES; None until the first frame picks the two widest axes of the scene.
-    pub axes: Option<usize>,
+/// The camera and caches of one scene view (A or B), kept in egui memory between frames. The
+/// projection, the layers shown and "Fit" come from the session's view options; both sides share
+/// one camera (the same pan and zoom), each has its own textures.
+#[derive(Clone)]
+struct SceneState {
     /// Pixels per unit relative to the fitted view.
-    pub zoom: f32,
-    pub center: Option<[f32; 2]>,
-    pub reset: bool,
-    pub arrows: bool,
-    pub backdrop: bool,
-    pub window: bool,
-    /// The last frame's projection (for tests and tools that click on a cluster).
-    pub last_camera: Option<Camera>,
+    zoom: f32,
+    center: Option<[f32; 2]>,
+    /// The (projection, fit count, trace) the camera was fitted for: a change refits it.
+    fitted: Option<(usize, u32, String)>,
+    /// The last frame's projection per side (for tests and tools that click on a cluster).
+    last_camera: [Option<Camera>; 2],
     /// Per side (A, B): the density textures (primitives, clusters), updated in place.
     textures: [[Option<egui::TextureHandle>; 2]; 2],
     /// Per side: the primitives' layer, which only changes with the camera, so stepping reuses it.
@@ -45,12 +46,21 @@ pub struct SceneState {
 
 impl Default for SceneState {
     fn default() -> Self {
-        SceneState { axes: None, zoom: 1.0, center: None, reset: true, arrows: true, backdrop: true, window: true, last_camera: None, textures: Default::default(), backdrops: Default::default() }
+        SceneState { zoom: 1.0, center: None, fitted: None, last_camera: [None; 2], textures: Default::default(), backdrops: Default::default() }
     }
 }
 
+fn state_id() -> egui::Id {
+    egui::Id::new("ploc-scene")
+}
+
+/// Where the scene of `side` projected the world in the last frame drawn with `ctx`.
+pub fn last_camera(ctx: &egui::Context, side: Side) -> Option<Camera> {
+    memory::peek::<SceneState>(ctx, state_id()).and_then(|s| s.last_camera[side.index()])
+}
+
 /// The projection of world boxes onto the view rectangle.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 pub struct Camera {
     pub rect: Rect,
     pub center: [f32; 2],
@@ -80,22 +90,11 @@ impl Camera {
     }
 }
 
-fn default_axes(run: &Run) -> usize {
-    let (lo, hi) = run.bounds;
-    let ext: Vec<f32> = (0..3).map(|k| hi[k] - lo[k]).collect();
-    let flat = (0..3).min_by(|&a, &b| ext[a].total_cmp(&ext[b])).unwrap_or(2);
-    match flat {
-        0 => 2,
-        1 => 1,
-        _ => 0,
-    }
-}
-
 /// The nodes drawn (and pickable) at a step.
 fn items(run: &Run, step: Step) -> Vec<usize> {
     let t = &run.trace;
     match step.phase {
-        Phase::Morton | Phase::Sort => (t.first_leaf()..t.node_count()).collect(),
+        Phase::MortonCodes | Phase::Sort => (t.first_leaf()..t.node_count()).collect(),
         Phase::Collapse => match &t.collapse {
             Some(c) => (0..t.node_count()).filter(|&u| c.state[u] == STATE_LEAF).collect(),
             None => vec![],
@@ -125,10 +124,22 @@ fn pick(run: &Run, cam: &Camera, items: &[usize], p: Pos2) -> Option<usize> {
     best.or(nearest).map(|(_, u)| u)
 }
 
-pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state: &mut SceneState, tag: Option<&str>) -> Reply {
+/// The scene of run `side` at the session's step, with the session's selection.
+pub fn show(ui: &mut Ui, s: &Session, side: Side) -> Reply {
+    let (Some(run), Some(step)) = (side.run(s), s.current()) else { return Reply::default() };
+    let mut state: SceneState = memory::take(ui, state_id());
+    let reply = draw(ui, s, run, step, side, &mut state);
+    memory::put(ui, state_id(), state);
+    reply
+}
+
+fn draw(ui: &mut Ui, s: &Session, run: &Run, step: Step, side_: Side, state: &mut SceneState) -> Reply {
     let mut reply = Reply::default();
     let t = &run.trace;
-    let axes = *state.axes.get_or_insert_with(|| default_axes(run));
+    let options = &s.view;
+    let selection = s.selection;
+    let tag = side_.tag(s);
+    let axes = options.axes.min(AXES.len() - 1);
     let (u, v, axis_name) = AXES[axes];
     let size = ui.available_size().max(vec2(64.0, 64.0));
     let (response, painter) = ui.allocate_painter(size, Sense::click_and_drag());
@@ -144,10 +155,12 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
         let s = (rect.width() / du).min(rect.height() / dv) * 0.92;
         if s.is_finite() && s > 0.0 { s } else { 1.0 }
     };
-    if state.reset || state.center.is_none() {
+    // Refit on "Fit", a new projection or another trace (A's; B follows A's camera).
+    let fit_key = (axes, options.fit, s.a.as_ref().map_or(String::new(), |a| a.trace.path.display().to_string()));
+    if state.fitted.as_ref() != Some(&fit_key) || state.center.is_none() {
         state.center = Some([(lo[u] + hi[u]) * 0.5, (lo[v] + hi[v]) * 0.5]);
         state.zoom = 1.0;
-        state.reset = false;
+        state.fitted = Some(fit_key);
     }
     let mut cam = Camera { rect, center: state.center.unwrap_or([0.0, 0.0]), scale: fit * state.zoom, u, v };
 
@@ -170,13 +183,13 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
         }
     }
     if response.double_clicked() {
-        state.reset = true;
+        reply.push(Action::SetView(crate::session::ViewOptions { fit: options.fit.wrapping_add(1), ..options.clone() }));
     }
     state.center = Some(cam.center);
-    state.last_camera = Some(cam);
+    let side = side_.index();
+    state.last_camera[side] = Some(cam);
 
-    let side = usize::from(tag == Some("B"));
-    if state.backdrop {
+    if options.backdrop {
         let key = format!("{:?} {:?} {} {u} {v} {dark} {} {}", rect, cam.center, cam.scale, t.path.display(), t.primitives);
         let [primitives_texture, _] = &mut state.textures[side];
         let fresh = !matches!(&state.backdrops[side], Some((k, _, _)) if *k == key);
@@ -205,7 +218,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
     let mut shown = 0usize;
 
     match step.phase {
-        Phase::Morton | Phase::Sort => {
+        Phase::MortonCodes | Phase::Sort => {
             let n = t.primitives.max(2) as f32 - 1.0;
             let bits = t.config.morton_bits.clamp(1, 63);
             for (i, &node) in items.iter().enumerate() {
@@ -213,7 +226,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
                 if !visible.intersects(r) {
                     continue;
                 }
-                let value = if step.phase == Phase::Morton {
+                let value = if step.phase == Phase::MortonCodes {
                     let prim = t.order[i] as usize;
                     (t.codes[prim] as f64 / (1u64 << bits) as f64) as f32
                 } else {
@@ -236,8 +249,8 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
                 painter.add(egui::Shape::dashed_line(&[r.left_top(), r.right_top(), r.right_bottom(), r.left_bottom(), r.left_top()], Stroke::new(1.0, colors::ARROW), 6.0, 4.0));
             }
         }
-        Phase::Search | Phase::Merge | Phase::Compaction | Phase::Collapse => {
-            let merge = step.phase == Phase::Merge;
+        Phase::NearestNeighbours | Phase::MutualMerges | Phase::Compaction | Phase::Collapse => {
+            let merge = step.phase == Phase::MutualMerges;
             let it = (a < t.iterations()).then(|| t.iteration(a));
             // Many overlapping outlines read better lighter.
             let cluster_outline = if items.len() > 400 { with_alpha(colors::CLUSTER, 140) } else { colors::CLUSTER };
@@ -251,7 +264,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
                 let color = match step.phase {
                     Phase::Compaction if run.lineage.created[node] == step.iteration.map_or(-2, |k| k as i32) => colors::NEW_NODE,
                     Phase::Collapse => colors::LEAF,
-                    Phase::Merge => with_alpha(colors::CLUSTER, 120),
+                    Phase::MutualMerges => with_alpha(colors::CLUSTER, 120),
                     _ => cluster_outline,
                 };
                 if small || shown > MAX_OUTLINES {
@@ -264,7 +277,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
                     labels.push((r.left_top(), node));
                     shown += 1;
                 }
-                let Some(it) = it.filter(|_| matches!(step.phase, Phase::Search | Phase::Merge)) else { continue };
+                let Some(it) = it.filter(|_| matches!(step.phase, Phase::NearestNeighbours | Phase::MutualMerges)) else { continue };
                 let nn = it.nn[j] as usize;
                 let mutual = it.nn[nn] as usize == j;
                 if merge && mutual && j < nn {
@@ -278,7 +291,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
                         }
                     }
                 }
-                if state.arrows && (!merge || mutual) {
+                if options.arrows && (!merge || mutual) {
                     let other = it.clusters[nn] as usize;
                     let q = cam.boxed(t.node_lo[other], t.node_hi[other]).center();
                     if mutual && j > nn {
@@ -311,7 +324,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
     if let Some(sel) = selection.filter(|&s| s < t.node_count()) {
         let mut over = MeshBuilder::default();
         let own = cam.boxed(t.node_lo[sel], t.node_hi[sel]);
-        let parts = if matches!(step.phase, Phase::Morton | Phase::Sort | Phase::Collapse) { vec![sel] } else { run.lineage.clusters_of(t, sel, a, 5000) };
+        let parts = if matches!(step.phase, Phase::MortonCodes | Phase::Sort | Phase::Collapse) { vec![sel] } else { run.lineage.clusters_of(t, sel, a, 5000) };
         for &c in &parts {
             let r = cam.boxed(t.node_lo[c], t.node_hi[c]);
             over.rect_filled(r, with_alpha(colors::SELECTED, 45));
@@ -320,7 +333,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
         if !parts.contains(&sel) {
             painter.rect_stroke(own, 0.0, Stroke::new(1.0, colors::SELECTED), egui::StrokeKind::Middle);
         }
-        if state.window && matches!(step.phase, Phase::Search | Phase::Merge) && a < t.iterations() {
+        if options.window && matches!(step.phase, Phase::NearestNeighbours | Phase::MutualMerges) && a < t.iterations() {
             if let Some((holder, s)) = run.lineage.holder(t, sel, a) {
                 let it = t.iteration(a);
                 let own = cam.boxed(t.node_lo[holder], t.node_hi[holder]);
@@ -342,7 +355,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
 
     // Heading and hints.
     let count = match step.phase {
-        Phase::Morton | Phase::Sort => format!("{} primitives", t.primitives),
+        Phase::MortonCodes | Phase::Sort => format!("{} primitives", t.primitives),
         Phase::Collapse => format!("{} BVH leaves", items.len()),
         _ => format!("{} clusters", items.len()),
     };
@@ -364,7 +377,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
         if let Some(p) = response.hover_pos().or(response.interact_pointer_pos()) {
             let hit = pick(run, &cam, &items, p);
             if response.clicked() {
-                reply.select = hit;
+                reply.push(Action::Select(hit));
             }
             if let Some(node) = hit {
                 let text = describe(run, step, node);
@@ -381,7 +394,7 @@ fn describe(run: &Run, step: Step, node: usize) -> String {
     let mut s = format!("node {node}");
     if let Some(slot) = run.lineage.slot(t, node, a) {
         s.push_str(&format!(", slot {slot}"));
-        if a < t.iterations() && matches!(step.phase, Phase::Search | Phase::Merge) {
+        if a < t.iterations() && matches!(step.phase, Phase::NearestNeighbours | Phase::MutualMerges) {
             let it = t.iteration(a);
             let nn = it.nn[slot] as usize;
             s.push_str(&format!("\nnearest neighbour: node {} (slot {nn}), d = {:.4e}", it.clusters[nn], it.distance[slot]));

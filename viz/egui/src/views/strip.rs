@@ -9,40 +9,58 @@
 
 use egui::{Align2, Color32, FontId, Rect, Sense, Ui, pos2, vec2};
 
-use crate::app::{Reply, Run};
 use crate::geometry::{distance, frame_scale};
+use crate::session::{Action, Reply, Run, Session};
 use crate::steps::{Phase, Step};
+use crate::views::memory::{self, Side};
 use crate::views::colors::{self, with_alpha};
 use crate::views::paint::{MeshBuilder, ramp};
 
-pub struct StripState {
+/// The zoom and scroll of one strip (A or B), kept in egui memory between frames.
+#[derive(Clone)]
+struct StripState {
     /// Pixels per slot.
-    pub cell: f32,
+    cell: f32,
     /// The slot at the left edge.
-    pub first: f32,
-    /// Keep the selected cluster in view (set when the selection or step changes).
-    pub follow: bool,
-    followed: Option<(usize, Step)>,
+    first: f32,
+    /// Keep the selected cluster in view; off once the user scrolls, on again for a selection
+    /// made elsewhere.
+    follow: bool,
+    /// The (selection, step) the view last scrolled for, and the node this strip's own click picked.
+    followed: Option<(Option<usize>, Step)>,
+    picked: Option<usize>,
     /// The last frame's layout: the x of slot 0's left edge and the y of the cells' middle.
-    pub last_layout: Option<(f32, f32)>,
-}
-
-impl StripState {
-    /// Where slot j of the top row was drawn in the last frame.
-    pub fn slot_center(&self, j: usize) -> Option<egui::Pos2> {
-        self.last_layout.map(|(x0, y)| pos2(x0 + (j as f32 + 0.5) * self.cell, y))
-    }
+    last_layout: Option<(f32, f32)>,
 }
 
 impl Default for StripState {
     fn default() -> Self {
-        StripState { cell: 18.0, first: 0.0, follow: true, followed: None, last_layout: None }
+        StripState { cell: 18.0, first: 0.0, follow: true, followed: None, picked: None, last_layout: None }
     }
+}
+
+fn state_id(side: Side) -> egui::Id {
+    egui::Id::new(("ploc-strip", side))
+}
+
+/// Where slot j of the top row of `side`'s strip was drawn in the last frame drawn with `ctx`.
+pub fn slot_center(ctx: &egui::Context, side: Side, j: usize) -> Option<egui::Pos2> {
+    let s = memory::peek::<StripState>(ctx, state_id(side))?;
+    s.last_layout.map(|(x0, y)| pos2(x0 + (j as f32 + 0.5) * s.cell, y))
 }
 
 const ROW: f32 = 22.0;
 
-pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state: &mut StripState, tag: Option<&str>) -> Reply {
+/// The cluster array of run `side` at the session's step.
+pub fn show(ui: &mut Ui, s: &Session, side: Side) -> Reply {
+    let (Some(run), Some(step)) = (side.run(s), s.current()) else { return Reply::default() };
+    let mut state: StripState = memory::take(ui, state_id(side));
+    let reply = draw(ui, run, step, s.selection, &mut state, side.tag(s));
+    memory::put(ui, state_id(side), state);
+    reply
+}
+
+fn draw(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state: &mut StripState, tag: Option<&str>) -> Reply {
     let mut reply = Reply::default();
     let t = &run.trace;
     let l = &run.lineage;
@@ -61,11 +79,16 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
 
     let sel_slot = selection.and_then(|s| l.holder(t, s, top)).map(|(_, slot)| slot);
     let width = rect.width() - 16.0;
-    if state.follow && selection.map(|s| (s, step)) != state.followed {
-        if let Some(s) = sel_slot {
+    if state.followed != Some((selection, step)) {
+        // A selection made elsewhere (not by this strip's click) brings the strip back to it.
+        if selection.is_some() && selection != state.picked {
+            state.follow = true;
+        }
+        if let (true, Some(s)) = (state.follow, sel_slot) {
             state.first = s as f32 - width / state.cell * 0.5;
         }
-        state.followed = selection.map(|s| (s, step));
+        state.followed = Some((selection, step));
+        state.picked = None;
     }
     if response.dragged() {
         state.first -= response.drag_delta().x / state.cell;
@@ -100,16 +123,16 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
     let is_mutual = |j: usize| it.is_some_and(|it| it.is_mutual(j));
     let slot_color = |j: usize| -> Color32 {
         match (step.phase, it) {
-            (Phase::Morton | Phase::Sort, _) => ramp(j as f32 / slots.max(2) as f32),
-            (Phase::Merge, Some(it)) if it.new_node[j] >= 0 => colors::NEW_NODE,
-            (Phase::Merge | Phase::Compaction, Some(it)) if it.next_position[j] < 0 => colors::EMPTIED,
-            (Phase::Search, Some(_)) if is_mutual(j) => colors::MUTUAL,
+            (Phase::MortonCodes | Phase::Sort, _) => ramp(j as f32 / slots.max(2) as f32),
+            (Phase::MutualMerges, Some(it)) if it.new_node[j] >= 0 => colors::NEW_NODE,
+            (Phase::MutualMerges | Phase::Compaction, Some(it)) if it.next_position[j] < 0 => colors::EMPTIED,
+            (Phase::NearestNeighbours, Some(_)) if is_mutual(j) => colors::MUTUAL,
             _ => with_alpha(colors::CLUSTER, 170),
         }
     };
 
     // The search window behind the cells.
-    if let (Some(s), Some(_)) = (sel_slot, it.filter(|_| matches!(step.phase, Phase::Search | Phase::Merge))) {
+    if let (Some(s), Some(_)) = (sel_slot, it.filter(|_| matches!(step.phase, Phase::NearestNeighbours | Phase::MutualMerges))) {
         let r = t.config.radius_at(top) as f32;
         let band = Rect::from_min_max(pos2(x_of(s as f32 - r), y_cells - 4.0), pos2(x_of(s as f32 + r + 1.0), y_cells + ROW + bars_h));
         mesh.rect_filled(band, with_alpha(colors::WINDOW, 40));
@@ -145,7 +168,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
     }
 
     // Arcs to nearest neighbours (search and merge).
-    if let Some(it) = it.filter(|_| matches!(step.phase, Phase::Search | Phase::Merge) && cell >= 3.0) {
+    if let Some(it) = it.filter(|_| matches!(step.phase, Phase::NearestNeighbours | Phase::MutualMerges) && cell >= 3.0) {
         for j in j0..j1 {
             let nn = it.nn[j] as usize;
             let mutual = it.nn[nn] as usize == j;
@@ -170,7 +193,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
     }
 
     // Candidate distances in the window, as bars under the cells.
-    if let (Some(s), Some(it)) = (sel_slot, it.filter(|_| matches!(step.phase, Phase::Search | Phase::Merge))) {
+    if let (Some(s), Some(it)) = (sel_slot, it.filter(|_| matches!(step.phase, Phase::NearestNeighbours | Phase::MutualMerges))) {
         let r = t.config.radius_at(top);
         let sc = frame_scale(t.exponent);
         let me = it.clusters[s] as usize;
@@ -232,7 +255,7 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
     if cell >= 30.0 {
         for j in j0..j1 {
             let label = match (step.phase, it) {
-                (Phase::Merge, Some(it)) if it.new_node[j] >= 0 => format!("+{}", it.new_node[j]),
+                (Phase::MutualMerges, Some(it)) if it.new_node[j] >= 0 => format!("+{}", it.new_node[j]),
                 _ => array[j].to_string(),
             };
             painter.text(pos2(x_of(j as f32 + 0.5), y_cells + ROW * 0.5), Align2::CENTER_CENTER, label, FontId::monospace(9.0), Color32::WHITE);
@@ -271,9 +294,9 @@ pub fn show(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state:
             let j = j as usize;
             let node = list[j] as usize;
             if response.clicked() {
-                reply.select = Some(node);
+                reply.push(Action::Select(Some(node)));
                 state.follow = false;
-                state.followed = Some((node, step));
+                state.picked = Some(node);
             }
             let mut tip = format!("slot {j}: node {node}");
             if let Some(it) = it.filter(|_| !in_next) {

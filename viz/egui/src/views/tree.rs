@@ -5,36 +5,33 @@
 
 use egui::{Align2, Color32, FontId, Rect, Sense, Ui, pos2, vec2};
 
-use crate::app::{Reply, Run};
+use crate::session::{Action, Reply, Session, ViewOptions};
 use crate::trace::{STATE_INTERIOR, STATE_LEAF};
 use crate::views::colors::{self, with_alpha};
 use crate::views::paint::MeshBuilder;
 
-#[derive(Default)]
-pub struct TreeState {
-    pub focus: usize,
-}
-
 const ROW: f32 = 16.0;
 
-pub fn show(ui: &mut Ui, run: &Run, selection: Option<usize>, state: &mut TreeState) -> Reply {
+/// The collapse of run A under the session's tree focus.
+pub fn show(ui: &mut Ui, s: &Session) -> Reply {
     let mut reply = Reply::default();
+    let Some(run) = s.a.as_ref() else { return reply };
+    let selection = s.selection;
     let t = &run.trace;
     let Some(c) = &t.collapse else { return reply };
-    if state.focus >= t.node_count() {
-        state.focus = 0;
-    }
+    let focus = if s.view.tree_focus < t.node_count() { s.view.tree_focus } else { 0 };
+    let refocus = |u: usize| Action::SetView(ViewOptions { tree_focus: u, ..s.view.clone() });
     ui.horizontal(|ui| {
-        ui.label(egui::RichText::new(format!("collapse decisions under node {}", state.focus)).strong());
+        ui.label(egui::RichText::new(format!("collapse decisions under node {focus}")).strong());
         if ui.button("Root").clicked() {
-            state.focus = 0;
+            reply.push(refocus(0));
         }
-        if ui.add_enabled(run.lineage.parent[state.focus] >= 0, egui::Button::new("Up")).clicked() {
-            state.focus = run.lineage.parent[state.focus] as usize;
+        if ui.add_enabled(run.lineage.parent[focus] >= 0, egui::Button::new("Up")).clicked() {
+            reply.push(refocus(run.lineage.parent[focus] as usize));
         }
-        if let Some(s) = selection {
+        if let Some(sel) = selection {
             if ui.button("Focus on selection").clicked() {
-                state.focus = s;
+                reply.push(refocus(sel));
             }
         }
         for (col, what) in [(colors::LEAF, "BVH leaf"), (colors::INTERIOR, "interior"), (colors::INVALID, "invalid (below a leaf)")] {
@@ -49,7 +46,7 @@ pub fn show(ui: &mut Ui, run: &Run, selection: Option<usize>, state: &mut TreeSt
     let rows = ((rect.height() - 4.0) / ROW).floor().max(1.0) as usize;
     let mut mesh = MeshBuilder::default();
     let mut boxes: Vec<(Rect, usize)> = Vec::new();
-    let mut stack = vec![(state.focus, rect.left() + 4.0, rect.right() - 4.0, 0usize)];
+    let mut stack = vec![(focus, rect.left() + 4.0, rect.right() - 4.0, 0usize)];
     while let Some((u, x0, x1, depth)) = stack.pop() {
         if depth >= rows || x1 - x0 < 0.5 || boxes.len() > 200_000 {
             continue;
@@ -86,10 +83,10 @@ pub fn show(ui: &mut Ui, run: &Run, selection: Option<usize>, state: &mut TreeSt
     if let Some(p) = response.hover_pos().or(response.interact_pointer_pos()) {
         if let Some(&(_, u)) = boxes.iter().find(|(r, _)| r.contains(p)) {
             if response.clicked() {
-                reply.select = Some(u);
+                reply.push(Action::Select(Some(u)));
             }
             if response.double_clicked() {
-                state.focus = u;
+                reply.push(refocus(u));
             }
             let tip = format!(
                 "node {u}: {} primitives\nSA {:.4e}\nleaf cost (c_I·SA)·n = {:.4e}\ninterior cost = {:.4e}\nC = {:.4e}\ncollapsible {} · {}\n(double-click to focus)",

@@ -8,7 +8,7 @@
 
 #include "../warp/flag_scan.cuh"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 template <int B>
 struct BlockFlagScan {
@@ -45,4 +45,4 @@ struct BlockFlagScan {
   }
 };
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

@@ -15,12 +15,13 @@
 
 #include "window.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 struct LoopState;
 
+// In size_t: the radius may be anything up to N - 2 < 2^30, and B + 2r would overflow an int.
 inline size_t window_shared_bytes(int block, int radius) {
-  return static_cast<size_t>(block + 2 * radius) * (sizeof(uint64_t) + 6 * sizeof(float));
+  return (static_cast<size_t>(block) + 2 * static_cast<size_t>(radius)) * (sizeof(uint64_t) + 6 * sizeof(float));
 }
 
 template <int B>
@@ -89,4 +90,4 @@ __global__ void direct_search_kernel(const Cluster* clusters, float s, const int
   }
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

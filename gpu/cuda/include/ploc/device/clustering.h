@@ -1,8 +1,9 @@
 // Step 4, the PLOC iterations: nearest neighbours, mutual merges, compaction, until one cluster
 // remains (Meister and Bittner 2018, Algorithm 1; sequential.build_sequential's loop).
 //
-// The leaf of the i-th sorted primitive is node N-1+i; the first cluster array holds those
-// leaves with their boxes (block/window.h: distances scale them into the normalised frame). Every iteration's
+// The leaf of the i-th sorted primitive is node N-1+i; the first cluster array (the end of the
+// sort step, first_clusters) holds those leaves with their boxes (block/window.h: distances
+// scale them into the normalised frame). Every iteration's
 // merges take the ids just below the previous iteration's (merge.h), so iteration t creates the
 // id range [b(t+1), b(t)) that the collapse later walks as one batch.
 //
@@ -11,6 +12,7 @@
 #pragma once
 
 #include <algorithm>
+#include <chrono>
 #include <cstdint>
 #include <vector>
 
@@ -23,7 +25,7 @@
 #include "merge.h"
 #include "nearest_neighbour.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 // Leaves N-1+i and the first cluster array, from the sorted order.
 struct InitLeaves {
@@ -36,8 +38,8 @@ struct InitLeaves {
     const int32_t i = static_cast<int32_t>(index), p = order[i], v = n - 1 + i;
     const float* b = boxes + 6 * static_cast<int64_t>(p);
     for (int k = 0; k < 3; ++k) {
-      nodes.lo[3 * v + k] = b[k];
-      nodes.hi[3 * v + k] = b[3 + k];
+      nodes.lo[row3(v) + k] = b[k];
+      nodes.hi[row3(v) + k] = b[3 + k];
     }
     nodes.left[v] = -1;
     nodes.right[v] = -1;
@@ -52,7 +54,13 @@ struct InitLeaves {
   }
 };
 
-struct ClusteringResult {
+// The end of the sort step: the leaves and the first cluster array, in sorted order.
+inline void first_clusters(Context& ctx, int32_t n, const float* boxes, const int32_t* order, const NodeArrays& nodes,
+                           Cluster* clusters) {
+  for_each_index(ctx, "sort: leaves and the first clusters", 0, n, InitLeaves{boxes, order, n, nodes, clusters});
+}
+
+struct IterationsResult {
   int32_t iterations = 0;
   std::vector<int32_t> batch_begin;  // b(0) = N - 1, ..., b(K) = 0
 };
@@ -85,20 +93,24 @@ struct MergeTile {
     const int32_t end = std::min(count, (t + 1) * kMergeTile);
     for (int32_t i = t * kMergeTile; i < end; ++i) {
       const uint64_t flags = merge_flags(i, nn);
-      merge_and_compact(i, prefix, flags, merges, next_free, nn, cur, next, nodes, new_node, next_position);
+      mutual_merge_and_compaction(i, prefix, flags, merges, next_free, nn, cur, next, nodes, new_node,
+                                  next_position);
       prefix += flags;
     }
   }
 };
 
-inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, const int32_t* order, float s,
-                                const Config& config, const Policy& policy, const NodeArrays& nodes, Trace* trace,
-                                const Progress& progress) {
-  ClusteringResult result;
+// The iterations from the first cluster array in `cur` (`next` is the other side of the double
+// buffer); `timings`, when given, receives the host time of the search and of the merge pass.
+inline IterationsResult iterate(Context& ctx, int32_t n, float s, const Config& config, const Policy& policy,
+                                const NodeArrays& nodes, Cluster* cur, Cluster* next, Trace* trace,
+                                const Progress& progress, Timings* timings) {
+  using Clock = std::chrono::steady_clock;
+  const auto ms = [](Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double, std::milli>(b - a).count();
+  };
+  IterationsResult result;
   result.batch_begin.push_back(n - 1);
-  DeviceArray<Cluster> side_a(n, ctx, "clusters"), side_b(n, ctx, "clusters");
-  Cluster *cur = side_a.data(), *next = side_b.data();
-  for_each_index(ctx, 0, n, InitLeaves{boxes, order, n, nodes, cur});
   DeviceArray<int32_t> nn(n, ctx, "nearest neighbours");
   std::vector<uint64_t> sums;
   int32_t count = n, next_free = n - 1;
@@ -118,12 +130,14 @@ inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, con
       next_position = trace->next_position.data() + at;
       neighbours = trace->nn.data() + at;
     }
+    const auto t0 = Clock::now();
     nearest_neighbours(ctx, cur, s, count, config.radius_at(result.iterations), config.ties, policy, neighbours,
                        distance);
+    const auto t1 = Clock::now();
 
     const int32_t tiles = (count + kMergeTile - 1) / kMergeTile;
     sums.resize(static_cast<size_t>(tiles));
-    for_each_index(ctx, 0, tiles, CountTile{neighbours, count, sums.data()}, 1, count);
+    for_each_index(ctx, "mutual_merges: flag counts", 0, tiles, CountTile{neighbours, count, sums.data()}, 1, count);
     uint64_t total = 0;
     for (auto& v : sums) {
       const uint64_t x = v;
@@ -132,10 +146,15 @@ inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, con
     }
     const int32_t merges = static_cast<int32_t>(total >> 32), kept = static_cast<int32_t>(total & kKeptMask);
     if (merges < 1) throw DeviceError("internal error: an iteration found no mutual pair");
-    for_each_index(ctx, 0, tiles,
+    for_each_index(ctx, "mutual_merges+compaction", 0, tiles,
                    MergeTile{neighbours, count, merges, next_free, sums.data(), cur, next, nodes, new_node,
                              next_position},
                    1, count);
+    if (timings) {
+      const auto t2 = Clock::now();
+      timings->nearest_neighbours += ms(t0, t1);
+      timings->mutual_merges_compaction += ms(t1, t2);
+    }
     if (trace) trace->offsets.push_back(static_cast<int64_t>(trace->clusters.size()));
     next_free -= merges;
     count = kept;
@@ -149,4 +168,4 @@ inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, con
 }
 #endif
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

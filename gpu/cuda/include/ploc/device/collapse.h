@@ -28,7 +28,7 @@
 #include "merge.h"
 #include "scan.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 constexpr uint8_t kInvalid = 0, kInterior = 1, kLeaf = 2;  // trace.STATE_*
 
@@ -53,8 +53,8 @@ struct CollapseArrays {
 
 PLOC_HD float frame_area(const CollapseArrays& a, int32_t v) {
   const float s = a.s;
-  return surface_area(a.lo[3 * v] * s, a.lo[3 * v + 1] * s, a.lo[3 * v + 2] * s, a.hi[3 * v] * s,
-                      a.hi[3 * v + 1] * s, a.hi[3 * v + 2] * s);
+  const int64_t b = row3(v);
+  return surface_area(a.lo[b] * s, a.lo[b + 1] * s, a.lo[b + 2] * s, a.hi[b] * s, a.hi[b + 1] * s, a.hi[b + 2] * s);
 }
 
 // A primitive's leaf: always collapsible, cost_interior = inf.
@@ -146,8 +146,8 @@ struct WriteCollapsed {
     if (st == kInvalid) return;
     const int32_t u = static_cast<int32_t>(scan[v] >> 32);
     for (int k = 0; k < 3; ++k) {
-      lo[3 * u + k] = a.lo[3 * v + k];
-      hi[3 * u + k] = a.hi[3 * v + k];
+      lo[row3(u) + k] = a.lo[row3(v) + k];
+      hi[row3(u) + k] = a.hi[row3(v) + k];
     }
     if (st == kInterior) {
       left[u] = static_cast<int32_t>(scan[a.left[v]] >> 32);
@@ -177,8 +177,8 @@ struct PlacePrimitives {
 };
 
 template <class F>
-void parallel_range(Context& ctx, int32_t begin, int32_t end, F f) {
-  for_each_index(ctx, begin, end, f);
+void parallel_range(Context& ctx, const char* what, int32_t begin, int32_t end, F f) {
+  for_each_index(ctx, what, begin, end, f);
 }
 
 // Collapses the binary tree (device arrays) into `out`; `batch_begin` has one entry per
@@ -198,28 +198,31 @@ inline void collapse(Context& ctx, int32_t n, const NodeArrays& nodes, const int
     cost_interior = DeviceArray<float>(m, ctx, "trace: interior costs");
   }
   const CollapseArrays a{nodes.lo, nodes.hi, nodes.left, nodes.right, s, config.c_t, config.c_i,
-                         config.max_leaf_size == Config::kAdaptive ? 0 : config.max_leaf_size, size.data(),
+                         config.leaves == Config::kAdaptive ? 0 : config.leaves, size.data(),
                          cost.data(), collapsible.data(), state.data(), start.data(), leaf_of.data(), area.data(),
                          cost_leaf.data(), cost_interior.data()};
 
-  parallel_range(ctx, 0, n, LeafCosts{a, n - 1});
+  parallel_range(ctx, "collapse: leaf costs", 0, n, LeafCosts{a, n - 1});
   const int32_t batches = static_cast<int32_t>(batch_begin.size()) - 1;
-  for (int32_t t = 0; t < batches; ++t) parallel_range(ctx, batch_begin[t + 1], batch_begin[t], InteriorCosts{a});
-  parallel_range(ctx, 0, 1, RootState{a, m});
-  for (int32_t t = batches - 1; t >= 0; --t) parallel_range(ctx, batch_begin[t + 1], batch_begin[t], ChildStates{a});
+  for (int32_t t = 0; t < batches; ++t)
+    parallel_range(ctx, "collapse: interior costs", batch_begin[t + 1], batch_begin[t], InteriorCosts{a});
+  parallel_range(ctx, "collapse: root state", 0, 1, RootState{a, m});
+  for (int32_t t = batches - 1; t >= 0; --t)
+    parallel_range(ctx, "collapse: child states", batch_begin[t + 1], batch_begin[t], ChildStates{a});
 
   DeviceArray<uint64_t> scan(m + 1, ctx, "collapse: compaction scan");
-  const uint64_t total = exclusive_scan(ctx, KeptAndLeafSize{state.data(), size.data()}, m, scan.data());
+  const uint64_t total =
+      exclusive_scan(ctx, "collapse: compaction scan", KeptAndLeafSize{state.data(), size.data()}, m, scan.data());
   const int32_t kept = static_cast<int32_t>(total >> 32);
-  DeviceArray<float> lo(3 * kept, ctx, "BVH boxes"), hi(3 * kept, ctx, "BVH boxes");
+  DeviceArray<float> lo(3 * static_cast<size_t>(kept), ctx, "BVH boxes"), hi(3 * static_cast<size_t>(kept), ctx, "BVH boxes");
   DeviceArray<int32_t> left(kept, ctx, "BVH children"), right(kept, ctx, "BVH children"),
       first(kept, ctx, "BVH leaf ranges"), count(kept, ctx, "BVH leaf ranges"), prims(n, ctx, "BVH primitives");
   DeviceArray<int32_t> new_id;
   if (trace) new_id = DeviceArray<int32_t>(m, ctx, "trace: new ids");
-  parallel_range(ctx, 0, m,
+  parallel_range(ctx, "collapse: compaction", 0, m,
                  WriteCollapsed{a, scan.data(), lo.data(), hi.data(), left.data(), right.data(), first.data(),
                                 count.data(), new_id.data()});
-  parallel_range(ctx, 0, n, PlacePrimitives{a, scan.data(), order, n - 1, prims.data()});
+  parallel_range(ctx, "collapse: primitives", 0, n, PlacePrimitives{a, scan.data(), order, n - 1, prims.data()});
 
   if (out) {
     out->lo = lo.to_host();
@@ -242,4 +245,4 @@ inline void collapse(Context& ctx, int32_t n, const NodeArrays& nodes, const int
   }
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

@@ -32,7 +32,7 @@
 #include <thrust/for_each.h>
 #include <thrust/iterator/counting_iterator.h>
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 #if PLOC_CUDA
 inline void cuda_check(cudaError_t status, const char* what) {
@@ -49,6 +49,7 @@ struct Context {
   size_t peak_bytes = 0;
   size_t limit_bytes = 0;  // Policy::memory_limit_bytes of the build in progress
   int64_t parallel_threshold = 32768;  // Policy::parallel_threshold (native)
+  bool sync_check = false;             // Policy::sync_check (CUDA)
 
   void check_limit(size_t bytes, const char* what) const {
     if (limit_bytes && live_bytes + bytes > limit_bytes)
@@ -98,6 +99,13 @@ struct Context {
     live_bytes -= bytes;
   }
   void synchronize(const char* what) { cuda_check(cudaStreamSynchronize(stream), what); }
+  // After the launch of a kernel or device pass named `what`: a launch error is reported now,
+  // and in the sync-check mode (Policy::sync_check) the pass is waited for, so a fault it causes
+  // is reported under its own name rather than at the next synchronisation.
+  void launched(const char* what) {
+    cuda_check(cudaGetLastError(), what);
+    if (sync_check) synchronize(what);
+  }
 
   // Thrust's temporaries come from the same pool, on the same stream.
   struct ThrustAllocator {
@@ -155,6 +163,7 @@ struct Context {
   // The memory leaves the cache's accounting (its new owner frees it).
   void disown(size_t bytes) noexcept { live_bytes -= bytes; }
   void synchronize(const char*) {}
+  void launched(const char*) {}  // the host ran the pass to its end already
   auto exec() { return thrust::omp::par; }
 #endif
 };
@@ -215,19 +224,23 @@ class DeviceArray {
   size_t size_ = 0;
 };
 
-// f(i) for i in [begin, end): the backend's parallel loop. CUDA: one thread per index. Native:
+// f(i) for i in [begin, end): the backend's parallel loop, the pass named `what` (errors and the
+// sync-check mode name it). CUDA: one thread per index. Native:
 // on the calling thread when `work` (elements touched; end - begin unless given) is below the
 // policy's threshold, else every OpenMP thread claims chunks of `grain` indices from a shared
 // counter, so a thread the OS runs late finds the work done rather than holding the others up
 // (Thrust's OpenMP for_each splits statically).
 template <class F>
-void for_each_index(Context& ctx, int64_t begin, int64_t end, F f, int64_t grain = 1024, int64_t work = -1) {
+void for_each_index(Context& ctx, const char* what, int64_t begin, int64_t end, F f, int64_t grain = 1024,
+                    int64_t work = -1) {
   if (begin >= end) return;
 #if PLOC_CUDA
   (void)grain;
   (void)work;
   thrust::for_each(ctx.exec(), thrust::counting_iterator<int64_t>(begin), thrust::counting_iterator<int64_t>(end), f);
+  ctx.launched(what);
 #else
+  (void)what;
   const int threads = omp_get_max_threads();
   if ((work < 0 ? end - begin : work) < ctx.parallel_threshold || threads == 1) {
     for (int64_t i = begin; i < end; ++i) f(i);
@@ -266,4 +279,4 @@ void download(Context& ctx, T* dst, const T* src, size_t n) {
 #endif
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

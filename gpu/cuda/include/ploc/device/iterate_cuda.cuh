@@ -1,6 +1,7 @@
 // The PLOC iterations on the GPU with the cluster count kept on the device (CUDA only).
 //
-// One iteration is four launches on the build's stream, none of which needs the host:
+// One iteration is four launches on the build's stream, none of which needs the host; the first
+// is the step nearest_neighbours, the other three the fused pass mutual_merges+compaction:
 //   search   nearest neighbours (block/window_search.cuh, or the direct kernel for wide radii)
 //   count    each tile of B slots counts its packed merge flags (block/flag_scan.cuh)
 //   scan     one block scans the tile counts into tile offsets, and writes the next count and
@@ -31,7 +32,7 @@
 #include "context.h"
 #include "merge.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 struct LoopState {
   int32_t count[2];      // clusters at the start of an iteration of each parity
@@ -46,7 +47,7 @@ constexpr int kScanBlock = 1024;
 constexpr size_t kSharedLimit = 48 * 1024;  // no opt-in needed below this
 
 template <int B>
-__global__ void __launch_bounds__(B) count_flags_kernel(const LoopState* st, int parity, const int32_t* nn,
+__global__ void __launch_bounds__(B) mutual_merges_count_kernel(const LoopState* st, int parity, const int32_t* nn,
                                                         uint64_t* tile_sums) {
   const int32_t c = st->count[parity];
   if (c <= 1) return;
@@ -63,7 +64,7 @@ __global__ void __launch_bounds__(B) count_flags_kernel(const LoopState* st, int
 }
 
 template <int B>
-__global__ void __launch_bounds__(kScanBlock) scan_tiles_kernel(LoopState* st, int parity, uint64_t* tile_sums,
+__global__ void __launch_bounds__(kScanBlock) mutual_merges_scan_kernel(LoopState* st, int parity, uint64_t* tile_sums,
                                                                 int32_t* batch_begin) {
   const int32_t c = st->count[parity], next_free = st->next_free[parity];
   if (c <= 1) {
@@ -107,7 +108,7 @@ __global__ void __launch_bounds__(kScanBlock) scan_tiles_kernel(LoopState* st, i
 
 template <int B>
 __global__ void __launch_bounds__(B)
-    merge_kernel(const LoopState* st, int parity, const int32_t* nn, const uint64_t* tile_offsets, const Cluster* cur,
+    mutual_merges_compaction_kernel(const LoopState* st, int parity, const int32_t* nn, const uint64_t* tile_offsets, const Cluster* cur,
                  Cluster* next, NodeArrays nodes, int32_t* new_node, int32_t* next_position) {
   const int32_t c = st->count[parity];
   if (c <= 1 || st->error) return;
@@ -120,7 +121,8 @@ __global__ void __launch_bounds__(B)
     const uint64_t flags = i < c ? merge_flags(i, nn) : 0;
     uint64_t total;
     const uint64_t prefix = tile_offsets[t] + BlockFlagScan<B>::exclusive(flags, tmp, total);
-    if (i < c) merge_and_compact(i, prefix, flags, merges, next_free, nn, cur, next, nodes, new_node, next_position);
+    if (i < c)
+      mutual_merge_and_compaction(i, prefix, flags, merges, next_free, nn, cur, next, nodes, new_node, next_position);
     __syncthreads();
   }
 }
@@ -137,16 +139,51 @@ inline int grid_for(int64_t items, int block, int limit) {
   return static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(tiles, limit)));
 }
 
-inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, const int32_t* order, float s,
-                                const Config& config, const Policy& policy, const NodeArrays& nodes, Trace* trace,
-                                const Progress& progress) {
-  ClusteringResult result;
+// Device time of the iterations' two passes (Policy::stage_timings): per iteration an event
+// before the search, one between the search and the merges, one after the merges, summed when
+// the loop is over (its last read of the loop state has waited for all of them).
+class IterationEvents {
+ public:
+  IterationEvents(Context& ctx, bool on) : ctx_(ctx), on_(on) {}
+  ~IterationEvents() {
+    for (cudaEvent_t e : events_) cudaEventDestroy(e);
+  }
+  IterationEvents(const IterationEvents&) = delete;
+  IterationEvents& operator=(const IterationEvents&) = delete;
+  void mark() {
+    if (!on_) return;
+    if (events_.size() == events_.capacity()) events_.reserve(2 * events_.size() + 16);  // push_back cannot throw
+    cudaEvent_t e;
+    cuda_check(cudaEventCreate(&e), "timing the iterations");
+    events_.push_back(e);
+    cuda_check(cudaEventRecord(e, ctx_.stream), "timing the iterations");
+  }
+  void add_to(Timings& t) const {
+    for (size_t k = 0; k + 2 < events_.size(); k += 3) {
+      float search = 0, merges = 0;
+      cuda_check(cudaEventElapsedTime(&search, events_[k], events_[k + 1]), "timing the iterations");
+      cuda_check(cudaEventElapsedTime(&merges, events_[k + 1], events_[k + 2]), "timing the iterations");
+      t.nearest_neighbours += search;
+      t.mutual_merges_compaction += merges;
+    }
+  }
+
+ private:
+  Context& ctx_;
+  bool on_;
+  std::vector<cudaEvent_t> events_;
+};
+
+// The iterations from the first cluster array in `cur` (`next` is the other side of the double
+// buffer); `timings`, when given, receives the device time of the search and of the merge pass.
+inline IterationsResult iterate(Context& ctx, int32_t n, float s, const Config& config, const Policy& policy,
+                                const NodeArrays& nodes, Cluster* cur, Cluster* next, Trace* trace,
+                                const Progress& progress, Timings* timings) {
+  IterationsResult result;
   result.batch_begin.push_back(n - 1);
-  DeviceArray<Cluster> side_a(n, ctx, "clusters"), side_b(n, ctx, "clusters");
-  Cluster *cur = side_a.data(), *next = side_b.data();
   std::vector<Cluster> host_clusters;
-  for_each_index(ctx, 0, n, InitLeaves{boxes, order, n, nodes, cur});
   if (n == 1) return result;
+  IterationEvents events(ctx, timings != nullptr);
 
   DeviceArray<int32_t> nn(n, ctx, "nearest neighbours");
   DeviceArray<uint64_t> tile_sums((n + kMergeBlock - 1) / kMergeBlock, ctx, "merge tile offsets");
@@ -172,7 +209,7 @@ inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, con
   int32_t t = 0, batch = trace ? 1 : std::max(1, policy.iterations_per_sync);
   LoopState host{};
   while (known > 1) {
-    if (t > 2 * n + 128) throw DeviceError("internal error: the PLOC loop did not converge");
+    if (t > 2 * static_cast<int64_t>(n) + 128) throw DeviceError("internal error: the PLOC loop did not converge");
     for (int32_t k = 0; k < batch; ++k, ++t) {
       const int parity = t & 1;
       // &st->count[parity] without dereferencing a device pointer on the host
@@ -186,6 +223,7 @@ inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, con
       // Iteration t's radius (the schedule); the window was sized for the largest. An enqueued
       // iteration past the last one exits at once, so its t (beyond the real count) is harmless.
       const int32_t r_t = std::min(config.radius_at(t), radius);
+      events.mark();
       if (window)
         window_search_kernel<kSearchBlock><<<grid_for(known, kSearchBlock, search_limit), kSearchBlock, window_bytes,
                                              ctx.stream>>>(cur, s, count_ptr, r_t, config.ties, nn.data(),
@@ -193,13 +231,20 @@ inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, con
       else
         direct_search_kernel<<<grid_for(known, kSearchBlock, search_limit), kSearchBlock, 0, ctx.stream>>>(
             cur, s, count_ptr, r_t, config.ties, nn.data(), distance.data());
-      count_flags_kernel<kMergeBlock><<<grid_for(known, kMergeBlock, merge_limit), kMergeBlock, 0, ctx.stream>>>(
-          st, parity, nn.data(), tile_sums.data());
-      scan_tiles_kernel<kMergeBlock><<<1, kScanBlock, 0, ctx.stream>>>(st, parity, tile_sums.data(),
-                                                                       batch_begin.data());
-      merge_kernel<kMergeBlock><<<grid_for(known, kMergeBlock, merge_limit), kMergeBlock, 0, ctx.stream>>>(
-          st, parity, nn.data(), tile_sums.data(), cur, next, nodes, new_node.data(), next_position.data());
-      cuda_check(cudaGetLastError(), "launching a PLOC iteration");
+      ctx.launched(window ? "nearest_neighbours: window search kernel" : "nearest_neighbours: direct search kernel");
+      events.mark();
+      mutual_merges_count_kernel<kMergeBlock>
+          <<<grid_for(known, kMergeBlock, merge_limit), kMergeBlock, 0, ctx.stream>>>(st, parity, nn.data(),
+                                                                                     tile_sums.data());
+      ctx.launched("mutual_merges: flag count kernel");
+      mutual_merges_scan_kernel<kMergeBlock><<<1, kScanBlock, 0, ctx.stream>>>(st, parity, tile_sums.data(),
+                                                                               batch_begin.data());
+      ctx.launched("mutual_merges: tile scan kernel");
+      mutual_merges_compaction_kernel<kMergeBlock>
+          <<<grid_for(known, kMergeBlock, merge_limit), kMergeBlock, 0, ctx.stream>>>(
+              st, parity, nn.data(), tile_sums.data(), cur, next, nodes, new_node.data(), next_position.data());
+      ctx.launched("mutual_merges+compaction kernel");
+      events.mark();
       std::swap(cur, next);
       if (trace) {
         const size_t at = trace->nn.size();
@@ -226,6 +271,7 @@ inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, con
     }
     known = now;
   }
+  if (timings) events.add_to(*timings);
   result.iterations = host.iterations;
   if (host.next_free[t & 1] != 0) throw DeviceError("internal error: node ids not used up");
   std::vector<int32_t> begins(static_cast<size_t>(host.iterations));
@@ -234,4 +280,4 @@ inline ClusteringResult cluster(Context& ctx, int32_t n, const float* boxes, con
   return result;
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

@@ -21,7 +21,7 @@
 #include "../geometry.h"
 #include "../system.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 struct NodeArrays {
   float* lo;  // (M, 3) input coordinates
@@ -29,6 +29,10 @@ struct NodeArrays {
   int32_t* left;
   int32_t* right;
 };
+
+// Where node v's row of an (M, 3) array starts: 3·v in 64 bits, since it passes 2^31 from about
+// 358M primitives on while v itself stays an int32 (config.h: kMaxPrimitives).
+PLOC_HD int64_t row3(int32_t v) { return 3 * static_cast<int64_t>(v); }
 
 constexpr uint64_t kKeptMask = 0xFFFFFFFFull;
 
@@ -45,9 +49,9 @@ PLOC_HD uint64_t merge_flags(int32_t i, const int32_t* nn) {
 // operand order, union(box of slot i, box of slot nn(i)). `prefix` is the
 // exclusive scan of the flags at i; `merges` the iteration's total; `next_free` the first id the
 // iteration's merges must stay below. Mirrors the merge and compaction loops of sequential.py.
-PLOC_HD void merge_and_compact(int32_t i, uint64_t prefix, uint64_t flags, int32_t merges, int32_t next_free,
-                               const int32_t* nn, const Cluster* cur, Cluster* next,
-                               const NodeArrays& nodes, int32_t* new_node_out, int32_t* next_position_out) {
+PLOC_HD void mutual_merge_and_compaction(int32_t i, uint64_t prefix, uint64_t flags, int32_t merges,
+                                         int32_t next_free, const int32_t* nn, const Cluster* cur, Cluster* next,
+                                         const NodeArrays& nodes, int32_t* new_node_out, int32_t* next_position_out) {
   const bool merging = (flags >> 32) != 0;
   const bool kept = (flags & kKeptMask) != 0;
   const int32_t position = static_cast<int32_t>(prefix & kKeptMask);
@@ -59,8 +63,8 @@ PLOC_HD void merge_and_compact(int32_t i, uint64_t prefix, uint64_t flags, int32
     for (int k = 0; k < 3; ++k) {
       u.lo[k] = union_lo(a.lo[k], b.lo[k]);
       u.hi[k] = union_hi(a.hi[k], b.hi[k]);
-      nodes.lo[3 * node + k] = u.lo[k];
-      nodes.hi[3 * node + k] = u.hi[k];
+      nodes.lo[row3(node) + k] = u.lo[k];
+      nodes.hi[row3(node) + k] = u.hi[k];
     }
     u.id = node;
     u.unused = 0;
@@ -74,4 +78,4 @@ PLOC_HD void merge_and_compact(int32_t i, uint64_t prefix, uint64_t flags, int32
   if (next_position_out) next_position_out[i] = kept ? position : -1;
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

@@ -30,7 +30,7 @@
 #include <cub/device/device_radix_sort.cuh>
 #endif
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 struct Bounds {
   float lo[3], hi[3];
@@ -97,19 +97,22 @@ inline MortonFrame morton_frame_of(Context& ctx, const float* boxes, int64_t n, 
   const Bounds init{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
   const auto first = thrust::counting_iterator<int64_t>(0), last = thrust::counting_iterator<int64_t>(n);
   const Bounds b = thrust::transform_reduce(ctx.exec(), first, last, CentroidBounds{boxes, s}, init, MergeBounds{});
+  ctx.launched("morton_codes: centroid bounds");
   if (config.morton_extended) {
     // Min and max are exact; a zero's sign does not reach the size scale (x - (-0) == x - 0).
     const Bounds box = thrust::transform_reduce(ctx.exec(), first, last, FrameBox{boxes, s}, init, MergeBounds{});
+    ctx.launched("morton_codes: scene box");
     return make_frame(b.lo, b.hi, config.morton_bits, true, box.lo, box.hi);
   }
   const MortonFrame frame = make_frame(b.lo, b.hi, config.morton_bits);
-  return config.morton_nonflat ? without_flat_axes(frame, config.morton_bits) : frame;
+  return config.morton_axes == MortonAxes::nonflat ? without_flat_axes(frame, config.morton_bits) : frame;
 }
 
 inline void morton_codes(Context& ctx, const float* boxes, int64_t n, float s, const MortonFrame& frame,
                          uint64_t* codes) {
   thrust::transform(ctx.exec(), thrust::counting_iterator<int64_t>(0), thrust::counting_iterator<int64_t>(n), codes,
                     CodeOf{boxes, s, frame});
+  ctx.launched("morton_codes: codes");
 }
 
 // order = primitive indices sorted by (code, index). `codes` is left in an unspecified state.
@@ -118,6 +121,7 @@ inline void sort_by_code(Context& ctx, uint64_t* codes, int32_t* order, int64_t 
   DeviceArray<uint64_t> codes_out(n, ctx, "sorted Morton codes");
   DeviceArray<int32_t> index(n, ctx, "primitive indices");
   thrust::sequence(ctx.exec(), index.data(), index.data() + n);
+  ctx.launched("sort: primitive indices");
   size_t bytes = 0;
   cuda_check(cub::DeviceRadixSort::SortPairs(nullptr, bytes, codes, codes_out.data(), index.data(), order,
                                              static_cast<int>(n), 0, morton_bits, ctx.stream),
@@ -125,7 +129,8 @@ inline void sort_by_code(Context& ctx, uint64_t* codes, int32_t* order, int64_t 
   DeviceArray<unsigned char> temp(bytes, ctx, "radix sort temporary storage");
   cuda_check(cub::DeviceRadixSort::SortPairs(temp.data(), bytes, codes, codes_out.data(), index.data(), order,
                                              static_cast<int>(n), 0, morton_bits, ctx.stream),
-             "sorting by Morton code");
+             "sort: radix sort");
+  ctx.launched("sort: radix sort");
 #else
   if (morton_bits == 30) {
     radix_sort_30(ctx, codes, order, n);
@@ -136,4 +141,4 @@ inline void sort_by_code(Context& ctx, uint64_t* codes, int32_t* order, int64_t 
 #endif
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

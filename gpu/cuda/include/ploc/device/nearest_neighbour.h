@@ -22,7 +22,7 @@
 #include "../config.h"
 #include "context.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 #if !PLOC_CUDA
 // d(p, p + o) for p in [p0, p1) over struct-of-arrays boxes: one vectorised loop (the restrict
@@ -113,13 +113,13 @@ inline void nearest_neighbours(Context& ctx, const Cluster* clusters, float s, i
   if (policy.window_search) {
     const int32_t b = std::max(policy.search_tile, 1);
     const int32_t tiles = (count + b - 1) / b;
-    for_each_index(ctx, 0, tiles, WindowTileSearch{clusters, s, count, r, b, ties, nn, distance}, 1,
+    for_each_index(ctx, "nearest_neighbours: window search", 0, tiles, WindowTileSearch{clusters, s, count, r, b, ties, nn, distance}, 1,
                    static_cast<int64_t>(count) * r / 4);
   } else {
-    for_each_index(ctx, 0, count, DirectSearch{clusters, s, count, r, ties, nn, distance}, 256,
+    for_each_index(ctx, "nearest_neighbours: direct search", 0, count, DirectSearch{clusters, s, count, r, ties, nn, distance}, 256,
                    static_cast<int64_t>(count) * r);
   }
 }
 #endif
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

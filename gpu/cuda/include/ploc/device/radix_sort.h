@@ -12,7 +12,7 @@
 
 #include "context.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 #if !PLOC_CUDA
 constexpr int kRadixBits = 10;
@@ -34,7 +34,7 @@ inline void radix_sort_30(Context& ctx, const uint64_t* codes, int32_t* order, i
       return key_in ? key_in[i] : static_cast<uint32_t>(codes[i]);
     };
     for_each_index(
-        ctx, 0, chunks,
+        ctx, "sort: radix pass", 0, chunks,
         [&](int64_t c) {
           int64_t* h = offsets.data() + c * kRadixBuckets;
           std::fill(h, h + kRadixBuckets, 0);
@@ -51,7 +51,7 @@ inline void radix_sort_30(Context& ctx, const uint64_t* codes, int32_t* order, i
         running += count;
       }
     for_each_index(
-        ctx, 0, chunks,
+        ctx, "sort: radix pass", 0, chunks,
         [&](int64_t c) {
           int64_t* h = offsets.data() + c * kRadixBuckets;
           const int64_t end = std::min(n, (c + 1) * chunk);
@@ -69,4 +69,4 @@ inline void radix_sort_30(Context& ctx, const uint64_t* codes, int32_t* order, i
 }
 #endif
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

@@ -14,7 +14,7 @@
 
 #include "context.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 constexpr int32_t kScanTile = 8192;
 
@@ -57,29 +57,31 @@ struct Guarded {
 };
 
 // out[i] = value(0) + ... + value(i - 1) for i <= n (out holds n + 1 entries); returns the total.
-// `value` is a PLOC_HD functor of the index.
+// `value` is a PLOC_HD functor of the index; `what` names the pass (Context::launched).
 template <class Value>
-uint64_t exclusive_scan(Context& ctx, Value value, int64_t n, uint64_t* out) {
+uint64_t exclusive_scan(Context& ctx, const char* what, Value value, int64_t n, uint64_t* out) {
 #if PLOC_CUDA
   auto in = thrust::make_transform_iterator(thrust::counting_iterator<int64_t>(0), Guarded<Value>{value, n});
   thrust::exclusive_scan(ctx.exec(), in, in + n + 1, out, uint64_t{0});
+  ctx.launched(what);
   uint64_t total = 0;
   download(ctx, &total, out + n, 1);
   return total;
 #else
+  (void)what;
   const int64_t tiles = (n + kScanTile - 1) / kScanTile;
   std::vector<uint64_t> sums(static_cast<size_t>(tiles));
-  for_each_index(ctx, 0, tiles, TileSum<Value>{value, n, sums.data()}, 1);
+  for_each_index(ctx, "scan: tile sums", 0, tiles, TileSum<Value>{value, n, sums.data()}, 1);
   uint64_t total = 0;
   for (auto& s : sums) {
     const uint64_t v = s;
     s = total;
     total += v;
   }
-  for_each_index(ctx, 0, tiles, TileScan<Value>{value, n, sums.data(), out}, 1);
+  for_each_index(ctx, "scan: tiles", 0, tiles, TileScan<Value>{value, n, sums.data(), out}, 1);
   out[n] = total;
   return total;
 #endif
 }
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

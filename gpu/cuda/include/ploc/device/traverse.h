@@ -14,7 +14,7 @@
 #include "../ray/watertight.h"
 #include "../system.h"
 
-namespace ploc {
+PLOC_NAMESPACE_BEGIN
 
 // Entries of the per-ray stack: a tree deeper than this is reported, never silently cut.
 constexpr int kTraversalStack = 192;
@@ -58,8 +58,10 @@ struct TraverseRays {
       if (left[v] >= 0) {
         const int32_t a = left[v], b = right[v];
         double ta = 0, tb = 0;
-        const bool ha = enter_box(r, lo + 3 * a, hi + 3 * a, pad, t_best, ta);
-        const bool hb = enter_box(r, lo + 3 * b, hi + 3 * b, pad, t_best, tb);
+        // 3·id in 64 bits: past 2^31 from about 716M nodes (358M primitives) on
+        const int64_t ra = 3 * static_cast<int64_t>(a), rb = 3 * static_cast<int64_t>(b);
+        const bool ha = enter_box(r, lo + ra, hi + ra, pad, t_best, ta);
+        const bool hb = enter_box(r, lo + rb, hi + rb, pad, t_best, tb);
         if (sp + 2 > kTraversalStack) {
           tests = -1;
           break;
@@ -94,4 +96,4 @@ struct TraverseRays {
   }
 };
 
-}  // namespace ploc
+PLOC_NAMESPACE_END

@@ -5,7 +5,9 @@
 
 #include <cstdint>
 
-namespace ploc {
+#include "../system.h"
+
+PLOC_NAMESPACE_BEGIN
 namespace warp {
 
 // below: set flags among lanes 0 .. lane-1; total: set flags in the warp.
@@ -17,4 +19,4 @@ __device__ __forceinline__ void flag_scan(bool flag, uint32_t& below, uint32_t& 
 }
 
 }  // namespace warp
-}  // namespace ploc
+PLOC_NAMESPACE_END

@@ -11,7 +11,7 @@ layout(std430, binding = 2) readonly buffer Nearest { int nn[]; };
 layout(std430, binding = 4) writeonly buffer BlockSums { uvec2 block_sums[]; };
 
 uniform uint parity;
-#include "merge_flags.glsl"
+#include "mutual_merges.glsl"
 
 void main() {
     int c = int(state[S_COUNT + parity]);

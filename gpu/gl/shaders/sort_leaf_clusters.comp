@@ -1,5 +1,5 @@
 #version 430
-// Step 3c: the sorted primitives are the first clusters. The i-th primitive in Morton order
+// Step 3c, sort: the sorted primitives are the first clusters. The i-th primitive in Morton order
 // becomes leaf node N-1+i (its box in input coordinates) and cluster slot i (its box in the
 // normalised frame), as in reference/sequential.py.
 #include "common.glsl"

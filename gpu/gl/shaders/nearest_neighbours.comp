@@ -17,8 +17,8 @@ layout(std430, binding = 2) writeonly buffer Nearest { int nn[]; };
 layout(std430, binding = 3) writeonly buffer Distance { float dist[]; };
 
 uniform uint parity;
-uniform int radius;
-uniform uint paper_ties;  // 1: "paper" tie rule, 0: "robust"
+uniform int radius;  // Config.radius_at(k) (uniforms.py)
+uniform int ties;    // Config.ties: TIES_ROBUST or TIES_PAPER (uniforms.py)
 
 #ifndef WINDOW_IN_BUFFER
 shared float window[6][WINDOW_CAPACITY];  // lo x, y, z, hi x, y, z (no vec3 padding)
@@ -60,7 +60,7 @@ void main() {
         vec3 hi_j = vec3(window[3][v], window[4][v], window[5][v]);
 #endif
         precise float d = surface_area(union_lo(lo_i, lo_j), union_hi(hi_i, hi_j));
-        int tie = paper_ties != 0u ? j : 2 * abs(j - i) + ((j > i) == even ? 0 : 1);
+        int tie = ties == TIES_PAPER ? j : 2 * abs(j - i) + ((j > i) == even ? 0 : 1);
         if (d < best_d || (d == best_d && tie < best_tie)) {
             best_d = d;
             best_tie = tie;

@@ -1,14 +1,15 @@
 #version 430
-// Step 2, Morton codes (reference/morton.py and sequential.morton_codes): each centroid axis of
-// the code is quantised inside the centroid bounds, q = min(floor((c - c_min) * scale), 2^k - 1),
+// Step 2, Morton codes (morton.code, sequential.morton_codes): each centroid axis of the code
+// is quantised inside the centroid bounds, q = min(floor((c - c_min) * scale), 2^k - 1),
 // and the cells of the code's m axes are interleaved first axis first (code bit m*b + (m-1-j) =
 // bit b of the j-th axis; with the three axes: bit 3b+2 of x, 3b+1 of y, 3b of z).
 //   Config.morton_axes = "nonflat": flat axes are left out, m < 3, and k = bits / m.
 //   Config.morton_extended (Vinkler et al. 2017): k = (bits - S) / 3 and the box size's cell
 //   (S bits) is inserted, one bit after every 6 spatial bits from the top (insert_size_bits).
 // The scales 2^k / extent are the one division of PLOC; GLSL's division is not correctly
-// rounded, so the host computes them with numpy float32 (morton.make_frame) and passes their
-// bits. Codes and cells are carried as uvec2 (bits64.glsl): core GL 4.3 has no 64-bit integers.
+// rounded, so the host computes them with numpy float32 (morton.frame_for, which also chooses
+// the layout: the axes, k and the size bits) and passes their bits. Codes and cells are
+// carried as uvec2 (bits64.glsl): core GL 4.3 has no 64-bit integers.
 #include "common.glsl"
 #include "bits64.glsl"
 layout(local_size_x = WG) in;

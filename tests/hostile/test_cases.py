@@ -1,0 +1,45 @@
+"""Every hostile input of cases.py through the CLI, in this process: the exit code, the first line of
+the message, peak memory, time, and nothing left behind (harness.check asserts them all)."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from ploc.reference import Config, build, load_scene
+from ploc.reference.cli.main import main
+from ploc.reference.spec.trace import Trace
+from tests.hostile.cases import BASE, CASES
+from tests.hostile.harness import check
+
+SCENE = "builtin:random:n=50,seed=3"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def base_files(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("hostile-base")
+    scene = load_scene(SCENE)
+    BASE.scene = folder / "scene.npy"
+    np.save(BASE.scene, scene.primitives)
+    BASE.trace = build(scene, Config(leaves="adaptive"), impl="vectorized", record=True).trace.save(folder / "base.trace")
+    BASE.trace_object = Trace.load(BASE.trace)
+    BASE.bvh = folder / "base.bvh"
+    assert main(["build", str(BASE.scene), "--impl", "vectorized", "--leaves", "adaptive", "--out", str(BASE.bvh),
+                 "--json", "--no-metrics"]) == 0
+    yield
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+def test_hostile_case(case, tmp_path):
+    check(case, tmp_path)
+
+
+def test_ids_are_unique_and_every_reader_is_attacked():
+    ids = [c.id for c in CASES]
+    assert len(ids) == len(set(ids))
+    per_reader = Counter(c.reader for c in CASES)
+    for reader in ("scene:npy", "scene:obj", "scene:ply", "scene:stl", "scene:gltf", "scene:paths", "procedural",
+                   "archive", "trace", "compare", "bvh", "bench-json", "lesson", "output", "options"):
+        assert per_reader[reader] >= 5, f"only {per_reader[reader]} cases for {reader}"
