@@ -21,6 +21,12 @@ watch:
 hooks:
   - docs/tools/hooks.py
 
+extra:
+  # The offline plugin's WebWorker shim for file://, vendored (docs/javascripts/): the plugin would
+  # otherwise add a script from a CDN, and the site must work with no network.
+  polyfills:
+    - javascripts/iframe-worker-shim.js
+
 extra_css:
   - stylesheets/extra.css
   - stylesheets/lessons.css
@@ -55,7 +61,7 @@ plugins:
       default_handler: python
       handlers:
         python:
-          paths: [.]
+          paths: [build/docs-api]   # ploc/ as links to the folders (docs/tools/hooks.py: link_packages)
           options:
             extensions:
               - docs/tools/griffe_layout.py:PlainTextLayout

@@ -11,8 +11,8 @@ Two kinds of cases, both compared with the reference:
   one step replaced, and the two are compared with ploc.reference.spec.compare.compare_traces,
   so "matches" means the same run bit for bit and a mismatch names the first differing
   iteration, step and cluster (or node).
-The references are computed before the learner's file is imported, so nothing in it can change
-them. Every call of the learner's function runs under lessons/limits.py: a time limit with a
+The pipeline runs' reference traces are recorded before the learner's file is imported, so no
+import-time code in it can change them. Every call of the learner's function runs under lessons/limits.py: a time limit with a
 clear message (an infinite loop stops), and a `SystemExit` counts as a failure. `check_isolated`
 (what the CLI runs) does the whole check in a child process, so not even `os._exit(0)` in a
 learner's file can make the command exit 0. On a failure the checker draws the first difference

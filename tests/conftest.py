@@ -30,6 +30,8 @@ ONLY_EXECUTIONS = [n for n in os.environ.get("PLOC_EXECUTIONS", "").split(",") i
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "mutation: the planted-bug run (tests/mutation/run.py); on demand only")
+    if STRICT and ONLY_EXECUTIONS:
+        raise pytest.UsageError("PLOC_EXECUTIONS narrows the executions tested; strict mode tests them all")
 
 
 def pytest_collection_modifyitems(config, items):

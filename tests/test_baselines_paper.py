@@ -348,3 +348,11 @@ def test_new_builders_on_a_builtin_scene_through_the_cli(impl, capsys):
     assert main(["build", "builtin:teaching", "--impl", impl, "--leaves", "adaptive", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["impl"] == impl and report["valid"]
+
+
+def test_hploc_refuses_a_growing_radius():
+    from ploc.reference import ConfigError
+
+    for impl in ("hploc", "hploc-sequential"):
+        with pytest.raises(ConfigError, match="radius_schedule"):
+            build(random_boxes(1, 20), Config(radius_schedule="grow"), impl=impl)

@@ -7,6 +7,9 @@ native backend and the reference, traces included.
 
 from __future__ import annotations
 
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -15,6 +18,25 @@ from ploc.reference import build
 from ploc.reference.spec import steps
 from ploc.reference.spec.compare import compare_traces
 from tests.conftest import cached_build, require_execution, scene
+
+
+def test_device_check_parses_and_covers_the_edges():
+    """The device check runs only on a GPU machine (or as its CPU dry run): here its scripts must
+    parse, and its trace cases must cover the block and tile edges with every option."""
+    folder = Path(__file__).resolve().parents[1] / "gpu" / "cuda"
+    for script in ("device_check.sh", "device_prepare.sh"):
+        run = subprocess.run(["bash", "-n", str(folder / script)], capture_output=True, text=True)
+        assert run.returncode == 0, f"{script}: {run.stderr}"
+    from ploc.gpu.cuda import device_traces
+
+    cases = list(device_traces.cases())
+    sizes = {len(boxes) for _, boxes, _ in cases}
+    assert set(device_traces.EDGE_SIZES) <= sizes
+    options = {(c.morton_bits, c.morton_extended, c.morton_axes, c.radius_schedule, c.leaves, c.ties) for *_, c in cases}
+    assert {63} <= {o[0] for o in options} and {True, False} == {o[1] for o in options}
+    assert {"all", "nonflat"} == {o[2] for o in options} and {"fixed", "grow"} == {o[3] for o in options}
+    assert {"1", "adaptive", "4"} <= {o[4] for o in options} and {"robust", "paper"} == {o[5] for o in options}
+    assert 800 in {c.radius for *_, c in cases}, "the direct kernel's radius"
 
 
 def test_cuda_module_is_compiled_and_says_why_it_cannot_run():

@@ -2,12 +2,17 @@
 
 One module-scoped build: the docs build step (docs/tools/generate.py: figures and animations from
 real traces, lesson outputs) into docs/generated/, then `mkdocs build --strict` into a temporary
-folder, served by a Python http.server thread on a free port. Then Debian's chromium (driven by
+folder (or the site already built in $PLOC_DOCS_SITE, to check a build by hand), served by a
+Python http.server thread on a free port. Then Debian's chromium (driven by
 the playwright package, never `playwright install`) loads every page and fails on a console
 error, a failed or non-2xx request, any request that leaves 127.0.0.1, or an image or animation
 that did not decode (naturalWidth 0), and clicks through the navigation. The built HTML is also
 scanned for resources (scripts, styles, images, fonts) fetched from http(s) URLs: the site must
-build and display offline.
+build and display offline. The same site is opened from file:// too, as a student opens a copy on
+disk: "Next" goes to the next page and the search finds a lesson (mkdocs-material's offline
+plugin, with its WebWorker shim vendored in docs/javascripts/). Static checks of the pages'
+sources catch the kinds of slips a reader finds: an image referenced but missing, a caption whose
+number disagrees with its alt text or with the run that made the figure.
 """
 
 from __future__ import annotations
@@ -30,9 +35,11 @@ ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run"]
-PAGES = ["", "quickstart/", "lessons/", *(f"lessons/{p.parent.name}/" for p in sorted(ROOT.glob("lessons/0*/lesson.md"))),
-         "executions/", "trace-format/", "reference/cli/", "reference/api-reference/", "reference/api-lessons/",
-         "reference/api-viz/", "benchmarks/", "contributing/"]
+LESSON_PAGES = [f"lessons/{p.parent.name}.html" for p in sorted(ROOT.glob("lessons/[0-9]*/lesson.md"))]
+# use_directory_urls is off (pages are NAME.html), so the links also work from file://.
+PAGES = ["index.html", "quickstart.html", "lessons/index.html", *LESSON_PAGES,
+         "executions.html", "trace-format.html", "reference/cli.html", "reference/api-reference.html",
+         "reference/api-lessons.html", "reference/api-viz.html", "benchmarks.html", "contributing.html"]
 
 pytestmark = pytest.mark.xdist_group("docs")  # one worker builds the site once for every test here
 
@@ -46,6 +53,8 @@ def run(*cmd: str, timeout: int = 300) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope="module")
 def site(tmp_path_factory) -> Path:
+    if os.environ.get("PLOC_DOCS_SITE"):
+        return Path(os.environ["PLOC_DOCS_SITE"])
     run(sys.executable, "docs/tools/generate.py")
     out = tmp_path_factory.mktemp("site")
     run(str(Path(sys.executable).parent / "mkdocs"), "build", "--strict", "--site-dir", str(out))
@@ -105,7 +114,7 @@ class Resources(HTMLParser):
 
 def test_site_builds_strictly_with_every_page(site):
     for page in PAGES:
-        assert (site / page / "index.html").is_file(), f"page {page or '/'} was not built"
+        assert (site / page).is_file(), f"page {page} was not built"
     generated = (ROOT / "docs" / "generated" / "STAMP").read_text().split()
     for name in generated:
         if name.startswith("figures/"):
@@ -129,7 +138,7 @@ def test_generated_code_and_references_are_current(site):
     """The CLI reference lists every subcommand the parser has; API pages have content."""
     from ploc.reference.cli.main import parser
 
-    cli = (site / "reference" / "cli" / "index.html").read_text()
+    cli = (site / "reference" / "cli.html").read_text()
     import argparse
 
     top = parser()
@@ -137,17 +146,18 @@ def test_generated_code_and_references_are_current(site):
     for name in names:
         assert f"ploc {name}" in cli, f"the CLI reference lacks `ploc {name}`"
     assert "ploc lesson check" in cli
-    api = (site / "reference" / "api-reference" / "index.html").read_text()
+    api = (site / "reference" / "api-reference.html").read_text()
     for name in ("ploc.reference.spec.config", "ploc.reference.spec.sequential", "compare_traces", "Config"):
         assert name in api, f"the API reference lacks {name}"
-    lesson6 = (site / "lessons" / "06_gpu_versions" / "index.html").read_text()
+    lesson6 = (site / "lessons" / "06_gpu_versions.html").read_text()
     assert "pack_key" in lesson6 and "gpu/cuda/include/ploc/block/window.h" in lesson6
 
 
 def built_pages(site: Path) -> list[str]:
     """Every page of the built site (the required PAGES and any page others added), as URL paths."""
-    found = {p.parent.relative_to(site).as_posix() for p in site.rglob("index.html")}
-    return sorted({"" if rel == "." else rel + "/" for rel in found} | set(PAGES))
+    found = {p.relative_to(site).as_posix() for p in site.rglob("*.html")
+             if p.name != "404.html" and not p.relative_to(site).parts[0] in ("assets", "generated")}
+    return sorted(found | set(PAGES))
 
 
 def test_every_page_loads_cleanly_in_chromium(site, server, browser):
@@ -176,7 +186,7 @@ def test_every_page_loads_cleanly_in_chromium(site, server, browser):
         for src, complete, width in images:
             if not (complete and width > 0):
                 problems.append(f"{path}: image {src} did not load")
-        if path.startswith("lessons/0") or path == "":
+        if path.startswith("lessons/0") or path == "index.html":
             assert images, f"{path}: a page with figures shows none"
         assert page.locator("h1").count() >= 1, f"{path}: no title"
     page.close()
@@ -190,7 +200,7 @@ NAV = "nav.md-nav--primary a.md-nav__link[href]"
 def test_navigation_works(server, browser):
     """Click through the primary navigation, page to page: every link lands on its page."""
     page = browser.new_page(viewport={"width": 1400, "height": 900})
-    page.goto(server, wait_until="load")
+    page.goto(server + "index.html", wait_until="load")
     targets = page.eval_on_selector_all(NAV, "els => els.map(e => e.href)")
     targets = list(dict.fromkeys(t.split("#")[0] for t in targets))
     assert len(targets) >= len(PAGES), f"the navigation has only {len(targets)} pages: {targets}"
@@ -219,7 +229,7 @@ def screenshots(server, browser):
     folder.mkdir(parents=True)
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     shots = {}
-    for name, path in (("home", ""), ("lesson-04", "lessons/04_the_ploc_loop/")):
+    for name, path in (("home", "index.html"), ("lesson-04", "lessons/04_the_ploc_loop.html")):
         page.goto(server + path, wait_until="networkidle")
         shots[name] = folder / f"{name}.png"
         page.screenshot(path=str(shots[name]), full_page=False)
@@ -249,3 +259,153 @@ def test_commands_named_in_the_prose_exist():
     named = {(m, p.relative_to(ROOT)) for p in texts for m in re.findall(r"\bploc ([a-z]+)\b", p.read_text())}
     unknown = sorted(f"{path}: ploc {name}" for name, path in named if name not in commands and name != "lab")
     assert not unknown, "pages name commands that do not exist:\n" + "\n".join(unknown)
+
+
+# ---------------------------------------------------------------------------------------------
+# The site opened from disk (file://), as a student opens a copy
+
+def file_page(browser, site: Path, problems: list[str]):
+    """A page that records errors and refuses (and records) any request that is not file://."""
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+
+    def route(r):
+        if not r.request.url.startswith("file://"):
+            problems.append(f"request left the disk: {r.request.url}")
+            r.abort()
+        else:
+            r.continue_()
+
+    page.route("**/*", route)
+    page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
+    page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
+    return page
+
+
+def test_next_goes_to_the_next_page_from_disk(site, browser):
+    """Every lesson's "Next" footer link, clicked in a page opened from file://, opens the next page."""
+    problems: list[str] = []
+    page = file_page(browser, site, problems)
+    order = ["lessons/index.html", *LESSON_PAGES]
+    for here, there in zip(order, order[1:]):
+        page.goto((site / here).as_uri(), wait_until="load")
+        with page.expect_navigation(wait_until="load"):
+            page.locator("a.md-footer__link--next").click()
+        assert page.url == (site / there).as_uri(), f"Next on {here} went to {page.url}, not {there}"
+        assert page.locator("article h1").count() == 1, f"{there}: no title (a directory listing?)"
+    page.close()
+    assert not problems, "\n".join(problems[:10])
+
+
+def test_search_works_from_disk(site, browser):
+    problems: list[str] = []
+    page = file_page(browser, site, problems)
+    page.goto((site / "lessons" / "03_morton_and_search.html").as_uri(), wait_until="load")
+    page.wait_for_timeout(300)  # the theme's scripts bind their keys after load
+    page.keyboard.press("s")  # mkdocs-material's search key
+    page.wait_for_timeout(300)
+    page.keyboard.type("mutual pair")
+    page.wait_for_selector(".md-search-result__item", timeout=20_000)
+    results = page.locator(".md-search-result__item")
+    assert results.count() >= 1
+    first = results.first.inner_text()
+    assert "mutual" in first.lower(), first
+    folder = ROOT / "out" / "screens"
+    folder.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(folder / "file-search.png"))
+    with page.expect_navigation(wait_until="load"):
+        results.first.locator("a").first.click()
+    assert page.url.startswith("file://") and page.locator("article h1").count() == 1
+    page.close()
+    assert not problems, "\n".join(problems[:10])
+
+
+def test_the_content_column_fits_code(site, browser):
+    """A 1400 px window gives the lesson text at least 900 px, and lesson 4's two listings sit side by side."""
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    page.goto((site / "lessons" / "04_the_ploc_loop.html").as_uri(), wait_until="load")
+    width = page.evaluate("() => document.querySelector('article').getBoundingClientRect().width")
+    assert width >= 900, f"the content column is {width:.0f} px wide"
+    page.evaluate("() => document.querySelectorAll('details').forEach(d => d.open = true)")
+    boxes = page.eval_on_selector_all(".ploc-side-by-side > .highlight, .ploc-side-by-side > div",
+                                      "els => els.map(e => e.getBoundingClientRect()).map(r => [r.left, r.top])")
+    assert len(boxes) >= 2, "lesson 4 has no side-by-side listings"
+    assert boxes[1][0] > boxes[0][0] + 200 and abs(boxes[1][1] - boxes[0][1]) < 5, f"stacked, not side by side: {boxes}"
+    page.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# The pages' sources: images that exist, captions that agree with their figures
+
+IMAGE = re.compile(r"!\[(?P<alt>[^\]]*)\]\((?P<src>[^)\s]+)\)")
+
+
+def page_sources() -> list[tuple[Path, str]]:
+    """(source file, its URL path in the site) of every lesson page and of the docs pages."""
+    rows = [(p, f"lessons/{p.parent.name}.html") for p in sorted(ROOT.glob("lessons/[0-9]*/lesson.md"))]
+    for p in sorted((ROOT / "docs").rglob("*.md")):
+        rel = p.relative_to(ROOT / "docs")
+        if rel.parts[0] not in ("generated", "tools"):
+            rows.append((p, rel.with_suffix(".html").as_posix()))
+    return rows
+
+
+def test_every_image_a_page_shows_is_in_the_site(site):
+    missing = []
+    for source, url in page_sources():
+        for m in IMAGE.finditer(source.read_text()):
+            src = m["src"]
+            if urlparse(src).scheme:
+                continue
+            target = (site / url).parent / src
+            if not target.resolve().is_file():
+                missing.append(f"{source.relative_to(ROOT)}: {src}")
+    assert not missing, "images referenced but missing from the site:\n" + "\n".join(missing)
+
+
+COUNTED = re.compile(r"\b(\d+)\s+(copies|primitives|triangles|boxes|clusters|slots)\b")
+
+
+def figure_captions(text: str):
+    """(alt text, the caption: the paragraph just before or after the image) of every image."""
+    blocks = [b.strip() for b in re.split(r"\n\s*\n", text)]
+    for k, block in enumerate(blocks):
+        m = IMAGE.search(block)
+        if m:
+            near = " ".join(blocks[max(0, k - 1):k] + blocks[k + 1:k + 2])
+            yield m["alt"], near, m["src"]
+
+
+def test_captions_agree_with_their_alt_text():
+    """"12 copies" in a caption and "16 copies" in the image's alt text cannot both be right."""
+    wrong = []
+    for source, _ in page_sources():
+        for alt, near, src in figure_captions(source.read_text()):
+            for number, noun in COUNTED.findall(alt):
+                said = {n for n, w in COUNTED.findall(near) if w == noun}
+                if said and number not in said:
+                    wrong.append(f"{source.relative_to(ROOT)}: {src}: alt says {number} {noun}, the caption {sorted(said)}")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_captions_agree_with_the_runs_that_made_the_figures():
+    """Numbers a caption states about a generated figure, read back from what made the figure."""
+    generate = (ROOT / "docs" / "tools" / "generate.py").read_text()
+    ties = re.search(r'ties-copies[^\n]*\n[^\n]*builtin:copies:n=(\d+)', generate)
+    assert ties, "docs/tools/generate.py no longer makes ties-copies from builtin:copies:n=N; update this test"
+    lesson7 = (ROOT / "lessons" / "07_robustness_and_ties" / "lesson.md").read_text()
+    for alt, near, src in figure_captions(lesson7):
+        if "ties-copies" in src:
+            stated = {n for n, w in COUNTED.findall(alt + " " + near) if w == "copies"}
+            assert stated == {ties[1]}, f"lesson 7's ties figure is of {ties[1]} copies; its text says {sorted(stated)}"
+    # Lesson 4's table and its figure: the caption names the slots the table prints.
+    lesson4 = (ROOT / "lessons" / "04_the_ploc_loop" / "lesson.md").read_text()
+    import contextlib
+    import io
+
+    from ploc import lessons
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        lessons.load_code(4).main()
+    first, last = re.search(r"slots (\d+) \.\. (\d+)", out.getvalue()).groups()
+    assert f"slots {first} .. {last}" in lesson4, f"lesson 4 prints slots {first} .. {last}; its text says otherwise"

@@ -83,6 +83,49 @@ def test_lesson_page_includes_what_exists(lesson):
         assert f"ploc lesson check {lesson.number}" in text
 
 
+# The code each exercise asks for, as the pages could include it: a ploc:source symbol or a snippet.
+ANSWERS = {"merges_at": ("merges_at",), "nearest_neighbour": ("nearest_neighbour", "nearest_neighbours"),
+           "compaction": ("compaction", "code.py:one_iteration", "build_sequential", "build_vectorized"),
+           "collapse_decision": ("collapse_decision", "_decide"), "pack_key": ("pack_key", "code.py:keys"),
+           "tie_key": ("tie_key",)}
+
+
+def shown_code(text: str):
+    """(position, what, folded) of every piece of code a page includes; folded: inside a ??? block."""
+    for m in re.finditer(r'^(?P<indent> *)(?:<!-- ploc:source \S+ (?P<symbol>\S+) -->|--8<-- "(?P<snippet>[^"]+)")',
+                         text, re.MULTILINE):
+        yield m.start(), m["symbol"] or m["snippet"], len(m["indent"]) >= 4
+
+
+@pytest.mark.parametrize("lesson", EXERCISES, ids=lambda x: x.exercise.function)
+def test_no_page_shows_an_exercises_answer_before_the_exercise(lesson):
+    """The answer appears only folded after the exercise: never above it, nor on an earlier page."""
+    answers = ANSWERS[lesson.exercise.step]
+    text = lesson.page.read_text()
+    exercise = text.index("## Exercise")
+    for where, what, folded in shown_code(text):
+        if any(what == a or what.endswith(a) or what.endswith(":" + a) for a in answers):
+            assert where > exercise and folded, f"{lesson.page.name} shows {what} " + (
+                "before its exercise" if where < exercise else "after the exercise but not folded")
+    for earlier in LESSONS[:lesson.number - 1]:
+        for _, what, _ in shown_code(earlier.page.read_text()):
+            assert what not in answers, f"{earlier.page.name} shows {what}, lesson {lesson.number}'s exercise"
+    template = lesson.template.read_text()
+    assert '"""' in template and "ploc lesson check" in template
+
+
+def test_lesson_2_states_the_rule_its_exercise_needs():
+    for text in (lessons.get(2).page.read_text(), lessons.get(2).template.read_text()):
+        assert re.search(r"the lower (?:slot|one)\*{0,2} creates the\s+node", text), text[:200]
+
+
+def test_lesson_pages_say_how_to_read_them_on_their_own():
+    for lesson in LESSONS:
+        text = lesson.page.read_text()
+        head = text[:text.index("<!-- /standalone -->")]
+        assert "<!-- standalone -->" in head and f"site/lessons/{lesson.folder.name}.html" in head, lesson.page
+
+
 def test_lesson_list_and_json(capsys):
     assert ploc(["lesson", "list"]) == 0
     out = capsys.readouterr().out
@@ -90,7 +133,7 @@ def test_lesson_list_and_json(capsys):
         assert x.title[:20] in out
     assert ploc(["lesson", "list", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["lessons"]
-    assert [r["number"] for r in rows] == list(range(1, len(LESSONS) + 1))
+    assert [r["number"] for r in rows] == list(range(1, len(LESSONS) + 1)) and len(rows) == 10
     assert {r["number"] for r in rows if r["exercise"]} == {2, 3, 4, 5, 6, 7}
 
 
@@ -344,6 +387,9 @@ def test_claims_of_lesson_3():
     assert any(a < b for a, b in zip(sah, sah[1:])), f"room SAH monotone after all: {sah}"
     work = [row["evaluations"] for row in room]
     assert all(b > a for a, b in zip(work, work[1:]))
+    # "The iterations rise with r": fewer mutual pairs per iteration in a wider window.
+    for rows in (room, code.measure("builtin:airplane", (1, 50), repeats=1)):
+        assert rows[0]["iterations"] < rows[-1]["iterations"], [r["iterations"] for r in rows]
 
 
 def test_claims_of_lesson_4():
@@ -392,3 +438,35 @@ def test_claims_of_lesson_8():
     assert int(good.iteration(0)["nn"][d.index]) - d.index == config.radius  # "at offset +4"
     path = code.lineage(good, 0)
     assert len(path) == good.iterations and path[-1][2] in (1, 2)
+
+
+def test_claims_of_lesson_9(tmp_path):
+    """The SAH ranks the trees as the traced rays do; the heatmaps are drawn."""
+    code = lessons.load_code(9)
+    rows = code.trace_trees(width=32)
+    by = {r["tree"]: r for r in rows}
+    assert code.rank_agreement(rows), [(r["tree"], r["sah"], r["measured"]) for r in rows]
+    assert by["PLOC r = 14"]["sah"] < by["PLOC r = 1"]["sah"] < by["LBVH"]["sah"]
+    assert by["PLOC r = 14"]["measured"] < by["LBVH"]["measured"]
+    assert all(r["visit_image"].shape == (32, 32) and r["visit_image"].max() > 5 for r in rows)
+    (path,) = code.figures(tmp_path, rows)
+    from PIL import Image
+
+    with Image.open(path) as im:
+        assert im.size[0] > 800 and len(im.convert("RGB").getcolors(1 << 20) or ()) > 50
+
+
+def test_claims_of_lesson_10(monkeypatch):
+    """Walter et al.'s heap builds the greedy tree in n - 1 steps; a builder not registered is absent."""
+    code = lessons.load_code(10)
+    scene = load_scene("builtin:random:n=60")
+    sah, steps = code.locally_ordered(scene.boxes)
+    exact = build(scene, Config(), impl="exact").sah_cost()
+    assert steps == 59 and abs(sah - exact) <= 1e-9 * exact, (sah, exact)
+    from ploc.reference.tools import executions
+
+    registry = {k: v for k, v in executions.REGISTRY.items() if k not in ("hploc", "aac-fast")}
+    monkeypatch.setattr(executions, "REGISTRY", registry)
+    rows = {r["builder"].split(" (")[0]: r for r in code.compare("builtin:random:n=60")}
+    assert "absent" in rows["H-PLOC"] and "absent" in rows["AAC fast"]
+    assert abs(rows["PLOC r = 14"]["sah"] / rows["exact"]["sah"] - 1) < 0.05

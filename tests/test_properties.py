@@ -18,7 +18,7 @@ from __future__ import annotations
 import os
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 from ploc.reference import Config
@@ -96,7 +96,9 @@ def boundary(primitives):
     return primitive_boxes(primitives)
 
 
-PROPERTY_SETTINGS = settings(max_examples=EXAMPLES, deadline=None, database=None,
+# A planted-bug run (tests/mutation) needs the kill, not the smallest failing example: no shrinking.
+PHASES = tuple(p for p in Phase if p != Phase.shrink) if os.environ.get("PLOC_MUTANT") else tuple(Phase)
+PROPERTY_SETTINGS = settings(max_examples=EXAMPLES, deadline=None, database=None, phases=PHASES,
                              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 

@@ -108,6 +108,8 @@ def test_builtin_sizes_match_their_documentation():
     assert 2000 <= len(load_scene(DEFAULT_SCENE)) <= 5000
     assert 1000 <= len(load_scene("builtin:room")) <= 10000
     assert len(load_scene("builtin:random")) == 1000
+    # city:n=4: a ground of 2 x 2 quads of 2 triangles (8) and 4 x 4 buildings, each a box of
+    # 6 faces of 2 triangles (12 each): 8 + 12 * 16.
     assert len(load_scene("builtin:city:n=4")) == 8 + 12 * 16
     assert len(load_scene("builtin:random:n=10")) == 10
     teaching = load_scene("builtin:teaching").primitives

@@ -66,8 +66,10 @@ def test_tiny_scenes(impl, n):
             assert result.bvh.node_count == 1 and result.bvh.leaf_count == 1
         else:  # the root is never a leaf, so at least two leaves hang below it
             assert result.bvh.left[0] >= 0 and result.bvh.leaf_count >= 2
-        if leaves == "1":
+        if leaves == "1":  # a binary tree over n leaves has n - 1 interior nodes
             assert result.bvh.node_count == 2 * n - 1
+        # Three clusters or fewer hold at most one disjoint pair, and every iteration merges at
+        # least one: exactly one merge per iteration, n - 1 iterations.
         assert result.iterations == n - 1
 
 

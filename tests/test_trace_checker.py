@@ -78,6 +78,18 @@ def test_every_step_follows_the_rules(case, impl):
     check_trace(recorded_run(impl, boxes, config), boxes, config)
 
 
+@pytest.mark.parametrize("impl", execution_params(include_sequential=False))
+@pytest.mark.parametrize("spec,config", [("builtin:city", Config(radius=14, leaves="adaptive")),
+                                         ("builtin:room", Config(radius=8, ties="paper", leaves="4"))],
+                         ids=["city-r14-adaptive", "room-r8-paper-4"])
+def test_every_step_follows_the_rules_at_scale(spec, config, impl):
+    """Thousands of primitives: the compiled builds' tiles and merge batches of every size (the
+    sequential loops would take seconds here; the cases above judge them)."""
+    require_execution(impl)
+    boxes = load_scene(spec).boxes
+    check_trace(recorded_run(impl, boxes, config), boxes, config)
+
+
 # ---- the checker can fail ---------------------------------------------------------------------
 
 @pytest.fixture(scope="module")

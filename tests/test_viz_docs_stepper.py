@@ -135,3 +135,10 @@ def test_keys_buttons_and_slider_drive_the_stepper_from_file(page):
     tab.wait_for_function("document.querySelectorAll('.ploc-stepper-button')[1].textContent.endsWith('play')",
                           timeout=5000)
     assert tab.errors == []
+
+
+def test_a_link_opens_the_stepper_at_a_frame(page, written):
+    out, _ = written
+    page.goto((out / "steppers" / "copies.html").as_uri() + "#copies=3")
+    page.reload()
+    assert shown(page) == (2, "frame 2: nearest_neighbours:2 [copies]", "3 / 4")

@@ -166,3 +166,15 @@ def test_the_collapse_view_shades_the_collapsed_subtrees_and_writes_both_costs(t
     for v in drawn["labelled"][:10]:
         assert f"L {float(c['cost_leaf'][v]) / root:.3g}\nI {float(c['cost_interior'][v]) / root:.3g}" in texts
     assert set(drawn["labelled"].tolist()) == set(interior[c["state"][interior] != 0].tolist())
+
+
+def test_ploc_view_draws_the_new_views_from_the_command_line(teaching, tmp_path, capsys):
+    from ploc.reference.cli.main import main
+
+    path = teaching.save(tmp_path / "t.trace")
+    png = tmp_path / "v.png"
+    assert main(["view", str(path), "--step", "nearest_neighbours:2", "--views", "codes,zorder,tree,window",
+                 "--primitive", "5", "--heights", "area", "--cluster", "0", "--save", str(png)]) == 0
+    assert png.read_bytes()[:4] == b"\x89PNG" and "nearest-neighbour search" in capsys.readouterr().out
+    assert main(["view", str(path), "--views", "codes", "--primitive", "99", "--save", str(png)]) == 2
+    assert "primitive 99 is out of range" in capsys.readouterr().err

@@ -222,13 +222,21 @@ def draw_zorder(ax, trace, step_or_iteration=MORTON_CODES, axes=None, primitive:
     p = default_primitive(trace) if primitive is None else int(primitive)
     ax.plot(centres[p, a], centres[p, b], "o", markersize=13, markerfacecolor="none", markeredgecolor=style.CHOSEN,
             markeredgewidth=1.8, zorder=4)
+    source, k = code_layout(trace)
+    cells = cells_of(int(trace.arrays["morton/codes"][p]), source)
+    if a in cells and b in cells and k >= levels[1]:  # its cell at the finer level: the top bits of qx, qy
+        top = levels[1]
+        ax.annotate(f"{AXIS[a]} {cells[a] >> (k - top):0{top}b}, {AXIS[b]} {cells[b] >> (k - top):0{top}b}",
+                    (centres[p, a], centres[p, b]), xytext=(9, -12), textcoords="offset points", fontsize=7.5,
+                    color=style.CHOSEN, fontweight="bold", zorder=5,
+                    bbox=dict(boxstyle="round,pad=0.15", facecolor="white", edgecolor="none", alpha=0.85))
     style.title(ax, f"Z curve over the {AXIS[a]}{AXIS[b]} cells, levels {levels[0]} and {levels[1]} "
                     f"({drawn[levels[0]]} and {drawn[levels[1]]} cells)")
     style.legend(ax, [(f"Z curve, {2 ** levels[0]}x{2 ** levels[0]} cells",
                        dict(kind="line", color="#404040", linewidth=2, alpha=0.6)),
                       (f"Z curve, {2 ** levels[1]}x{2 ** levels[1]} cells",
                        dict(kind="line", color="#e377c2", linewidth=1.2)),
-                      (f"primitive {p} (codes panel)", dict(kind="line", marker="o", markersize=8,
+                      (f"primitive {p}: its cell's top bits (codes panel)", dict(kind="line", marker="o", markersize=8,
                                                             markerfacecolor="none", markeredgecolor=style.CHOSEN,
                                                             linestyle="none"))], outside=True)
     style.morton_colourbar(ax, n, "code")

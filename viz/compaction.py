@@ -24,7 +24,8 @@ WINDOW = 16
 
 
 def default_start(trace, k: int, width: int = WINDOW) -> int:
-    """A window that opens just before the first emptied slot, so a merge is in view."""
+    """Slot 0 when a merge is in view from there (as the lessons' tables start), else a window that
+    opens just before the first emptied slot."""
     emptied = np.flatnonzero(trace.iteration(k)["next_position"] < 0)
     c = len(trace.iteration(k)["clusters"])
     first = int(emptied[0]) if len(emptied) else 0

@@ -18,7 +18,7 @@ from ploc.viz import style
 from ploc.viz.scene2d import draw_boxes
 from ploc.viz.steps import MUTUAL_MERGES, NEAREST_NEIGHBOURS, as_step, iteration_shown
 from ploc.viz.tracedata import data
-from ploc.viz.window import default_cluster, selected, window
+from ploc.viz.window import selected, window
 
 MAX_ARROWS = 3000  # beyond this many arrows a view draws an evenly spaced subset and says so
 MERGES_OUTLINED = 1500  # beyond this many merges the new nodes are filled, not outlined

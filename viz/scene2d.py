@@ -72,10 +72,10 @@ def draw_boxes(ax, lo, hi, axes, colours, alpha=0.35, zorder=1.0, edge_darken=0.
     return coll
 
 
-def draw_scene(ax, trace, step_or_iteration=0, axes=None, cluster: int | None = None) -> dict:
+def draw_scene(ax, trace, step_or_iteration=0, axes=None, cluster: int | None = None, mark: bool = True) -> dict:
     """Cluster boxes at a step, projected onto `axes` (default: TraceData.axes, usually xy).
     Returns {"view", "step", "boxes", "primitives", "cluster"}: boxes drawn equals the clusters at
-    that step; `cluster` the slot whose window is marked (None when none is)."""
+    that step; `cluster` the slot whose window is marked (None when none is; `mark=False`: never)."""
     step = as_step(step_or_iteration, NEAREST_NEIGHBOURS)
     d = data(trace)
     axes = tuple(axes or d.axes)
@@ -84,7 +84,7 @@ def draw_scene(ax, trace, step_or_iteration=0, axes=None, cluster: int | None = 
     draw_boxes(ax, lo, hi, axes, style.morton_colours(len(lo)))
     style.frame(ax, d.lo[0], d.hi[0], axes)
     marked = None
-    if step.name in (NEAREST_NEIGHBOURS, MUTUAL_MERGES) and trace.iterations:
+    if mark and step.name in (NEAREST_NEIGHBOURS, MUTUAL_MERGES) and trace.iterations:
         marked = _mark_window(ax, trace, step.iteration, cluster, axes)
     style.title(ax, f"{len(lo):,} {what}")
     style.morton_colourbar(ax, len(lo), "slot" if step.name != COLLAPSE else "leaf")

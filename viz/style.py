@@ -10,7 +10,7 @@
     window           pale blue band behind the slots i-r .. i+r of the selected cluster
     Morton bits      x red, y green, z blue (the axes' usual colours), size bits (extended) grey
 
-Legends and colour keys sit outside a view's axes (below them), so they never cover what the
+Legends and colour keys sit outside a view's axes (legends below, keys to the right), so they never cover what the
 view draws; `legend(..., outside=True)` places one there.
 """
 
@@ -77,27 +77,29 @@ def frame(ax, lo, hi, axes: tuple[int, int], pad: float = 0.03) -> None:
     ax.set_ylabel(AXIS_NAMES[b], fontsize=8, labelpad=2, rotation=0)
 
 
-def title(ax, text: str) -> None:
-    ax.set_title(text, fontsize=9)
+def title(ax, text: str, fontsize: float = 9) -> None:
+    """The view's title, wrapped to the width of its axes (about half an em a character)."""
+    import textwrap
+
+    fig = ax.get_figure()
+    width_pt = ax.get_position().width * fig.get_figwidth() * 72 if fig is not None else 1e9
+    ax.set_title(textwrap.fill(text, max(int(width_pt / (0.5 * fontsize)), 30)), fontsize=fontsize)
 
 
 def morton_colourbar(ax, count: int, label: str = "slot") -> None:
-    """A small horizontal bar below the axes: first slot (or leaf, code) to last in Morton order,
+    """A small vertical bar right of the axes: first slot (or leaf, code) to last in Morton order,
     the key to the box colours."""
     import matplotlib as mpl
 
     if count < 2:
         return
-    cax = ax.inset_axes([0.68, -0.05, 0.3, 0.022])  # below the axes, right: never over a box
-    bar = mpl.colorbar.ColorbarBase(cax, cmap=cmap(MORTON_CMAP), orientation="horizontal",
+    cax = ax.inset_axes([1.015, 0.0, 0.022, 0.4])  # right of the axes, at the bottom: never over a box
+    bar = mpl.colorbar.ColorbarBase(cax, cmap=cmap(MORTON_CMAP), orientation="vertical",
                                     norm=mpl.colors.Normalize(0, count - 1))
     bar.set_ticks([0, count - 1])
     bar.set_ticklabels(["first", "last"])
     cax.tick_params(labelsize=6.5, length=2, pad=1)
-    first, last = cax.get_xticklabels()
-    first.set_horizontalalignment("left")  # inside the bar's width, clear of a legend on the left
-    last.set_horizontalalignment("right")
-    cax.set_xlabel(f"{label} in Morton order", fontsize=6.5, labelpad=1)
+    cax.set_ylabel(f"{label} in Morton order", fontsize=6.5, labelpad=1)
 
 
 def legend(ax, items, loc: str = "upper left", outside: bool = False, **kw) -> None:

@@ -161,11 +161,11 @@ def draw_tree(ax, trace, step_or_iteration=0, heights: str = "iteration") -> dic
     where = {MORTON_CODES: "before the first iteration", SORT: "before the first iteration",
              COLLAPSE: "the whole binary tree"}.get(step.name)
     if where is None:
-        where = (f"iteration {step.iteration}: {len(new)} new nodes" if step.name == MUTUAL_MERGES
+        where = (f"after the merges of iteration {step.iteration} ({len(new)} new, red)" if step.name == MUTUAL_MERGES
                  else f"after iteration {step.iteration}" if step.name == COMPACTION
                  else f"at the start of iteration {step.iteration}")
-    style.title(ax, f"the tree so far, {where}: {len(built):,} of {len(inner):,} interior nodes, "
-                    f"{len(roots):,} clusters")
+    style.title(ax, f"the tree {where}: {len(built):,} of {len(inner):,} interior nodes built, "
+                    f"{len(roots):,} clusters {'remain' if fresh is not None else 'in the array'}")
     style.legend(ax, [("built", dict(kind="line", color=BUILT, linewidth=1.4)),
                       ("made at this step", dict(kind="line", color=NEW, linewidth=2.4)),
                       ("not built yet", dict(kind="line", color="#c8c8c8", linewidth=1.4)),
@@ -218,12 +218,21 @@ def draw_collapse(ax, trace, step_or_iteration=COLLAPSE, costs: bool | None = No
     root_area = float(c["area"][0]) or 1.0
     write = n <= COSTS_LIMIT if costs is None else costs
     labelled = inner[state[inner] != 0] if write else np.zeros(0, np.int64)
+    below = set()  # a label that would touch its left neighbour's (same height, < 2.5 columns apart) goes under
+    for height in np.unique(y[labelled]):
+        row = labelled[y[labelled] == height]
+        row = row[np.argsort(t.x[row])]
+        for left_v, v in zip(row[:-1], row[1:]):
+            if t.x[v] - t.x[left_v] < 2.5 and left_v not in below:
+                below.add(int(v))
     for v in labelled:
         leaf_cost = float(c["cost_leaf"][v]) / root_area
         inner_cost = float(c["cost_interior"][v]) / root_area
         leaf_wins = state[v] == 2
-        ax.annotate(f"L {leaf_cost:.3g}\nI {inner_cost:.3g}", (t.x[v], y[v]), xytext=(0, 4), textcoords="offset points",
-                    ha="center", va="bottom", fontsize=5.6, linespacing=1.0, zorder=5,
+        under = int(v) in below
+        ax.annotate(f"L {leaf_cost:.3g}\nI {inner_cost:.3g}", (t.x[v], y[v]), xytext=(0, -5 if under else 4),
+                    textcoords="offset points", ha="center", va="top" if under else "bottom", fontsize=5.6,
+                    linespacing=1.0, zorder=5,
                     color=style.LEAF if leaf_wins else style.INTERIOR,
                     bbox=dict(boxstyle="round,pad=0.12", facecolor="white", edgecolor="none", alpha=0.8))
     _frame(ax, t, y, "iteration", float(t.made.max() + 1))

@@ -48,7 +48,7 @@ VIEWS = {"scene": draw_scene, "codes": draw_codes, "zorder": draw_zorder, "curve
 STEP_VIEWS = {MORTON_CODES: "codes", SORT: "curve", NEAREST_NEIGHBOURS: "candidates", MUTUAL_MERGES: "merges",
               COMPACTION: "compaction", COLLAPSE: "collapse"}
 ALIASES = {"morton": "codes", "search": "candidates", "neighbours": "arrows"}
-WIDE = {"codes": 2.0, "window": 2.3, "compaction": 2.6, "tree": 2.9, "collapse": 3.2}  # row height, inches
+WIDE = {"codes": 2.0, "window": 2.3, "compaction": 2.6, "tree": 2.9, "collapse": 3.6}  # row height, inches
 DEFAULT_VIEWS = ("scene", "step", "window")  # the strip under every step: the array the step works on
 NAMES = (*VIEWS, "step")
 

@@ -119,7 +119,7 @@ def trace_views(out: Path) -> list[Path]:
         ("neighbours-teaching", teaching, Step("nearest_neighbours", 0), ("arrows",), {}),
         ("merges-teaching", teaching, Step("mutual_merges", 0), ("merges",), {}),
         ("compaction-teaching", teaching, Step("compaction", 0), ("compaction",), {}),
-        ("tree-teaching", teaching, Step("mutual_merges", 4), ("scene", "tree"), {}),
+        ("tree-teaching", teaching, Step("mutual_merges", 4), ("scene", "tree"), {"mark": False}),
         ("collapse-teaching", teaching_adaptive, Step("collapse", None), ("scene", "costs"), {}),
         ("collapse-tree-teaching", teaching_adaptive, Step("collapse", None), ("collapse",), {}),
     ):
@@ -144,7 +144,7 @@ def trace_views(out: Path) -> list[Path]:
                              caption="The window of one slot after another, iteration 0")
     # The tree growing, one iteration of merges at a time.
     tree_steps = [Step("sort", None)] + [Step("mutual_merges", k) for k in range(teaching.iterations)]
-    frames = [stepper.Frame(teaching, s, label(teaching, s), ("scene", "tree")) for s in tree_steps]
+    frames = [stepper.Frame(teaching, s, label(teaching, s), ("scene", "tree"), {"mark": False}) for s in tree_steps]
     written += stepper.write(out, "tree-teaching", frames, fps=1, caption="The tree PLOC grows, iteration by iteration")
     # Twelve copies of one triangle under each tie rule: every copy is a slot of the strip.
     for ties in ("paper", "robust"):

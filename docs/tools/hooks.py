@@ -11,7 +11,8 @@
       <!-- ploc:cli -->                  the command-line reference, from reference.cli.main.parser()
       <!-- ploc:executions -->           the table of registered executions (ploc.reference.tools.executions)
       <!-- ploc:lessons -->              the table of lessons and exercises (ploc.lessons.LESSONS)
-      <!-- ploc:api PACKAGE -->          a mkdocstrings block for every module of PACKAGE
+      <!-- ploc:api PACKAGE [LEVEL] -->  a mkdocstrings block for every module of PACKAGE, each
+                                         under a heading of LEVEL (default 2: ##)
 
   A directive that names a missing file or symbol fails the build (PluginError), so code shown
   in the docs cannot drift from the code the tests run. (Sections of files we own use
@@ -45,6 +46,27 @@ STANDALONE = re.compile(r"^<!-- standalone -->\n.*?^<!-- /standalone -->\n", re.
 LANGUAGES = {".py": "python", ".h": "cpp", ".hpp": "cpp", ".cpp": "cpp", ".cc": "cpp", ".cu": "cuda",
              ".cuh": "cuda", ".comp": "glsl", ".glsl": "glsl", ".rs": "rust", ".toml": "toml", ".mk": "makefile"}
 GENERATED_STAMP = Path("generated") / "STAMP"
+
+# mkdocstrings (griffe) reads the sources from folders, and `ploc` exists only as the editable
+# install's import hook (ploc.reference -> reference/, ...): a folder ploc/ of links to the real
+# folders, made here when mkdocs loads this file, is what mkdocs.yml's handler `paths` names.
+API_PATHS = ROOT / "build" / "docs-api"
+PACKAGES = {"reference": "reference", "gpu": "gpu", "viz": "viz", "lessons": "lessons"}
+
+
+def link_packages(folder: Path = API_PATHS) -> Path:
+    ploc = folder / "ploc"
+    ploc.mkdir(parents=True, exist_ok=True)
+    for name, target in PACKAGES.items():
+        link = ploc / name
+        if not link.is_symlink() or link.resolve() != (ROOT / target).resolve():
+            if link.is_symlink() or link.exists():
+                link.unlink()
+            link.symlink_to(ROOT / target, target_is_directory=True)
+    return folder
+
+
+link_packages()
 
 
 def on_pre_build(config, **kwargs) -> None:
@@ -267,7 +289,8 @@ def lessons_directive() -> str:
     return "\n".join(rows)
 
 
-def api_directive(package: str) -> str:
+def api_directive(package: str, level: str = "2") -> str:
+    """mkdocstrings blocks for every module of `package`, under headings of `level` (default ##)."""
     import importlib.util
 
     spec = importlib.util.find_spec(package)
@@ -281,7 +304,7 @@ def api_directive(package: str) -> str:
         path = folder / (name.split(".")[-1] + ".py") if name != package else folder / "__init__.py"
         if not path.exists() and not (folder / name.split(".")[-1] / "__init__.py").exists():
             continue
-        blocks.append(f"## `{name}`\n\n::: {name}\n    options:\n      show_root_heading: false\n"
+        blocks.append(f"{'#' * int(level)} `{name}`\n\n::: {name}\n    options:\n      show_root_heading: false\n"
                       "      show_root_toc_entry: false\n")
     return "\n".join(blocks)
 

@@ -6,6 +6,7 @@
    shows. With it: previous, play/pause, next, a slider, the frame's label and count, and keys
    when the stepper has focus (click it or Tab to it):
      ← / →  previous / next    space  play / pause    Home / End  first / last    f  full screen
+   A link opens a stepper at frame K (from 1) with #NAME=K, e.g. lesson.html#window-teaching=5.
    Everything is in the page (no fetch), so it works from file:// as well as from a server. This
    file is inlined into every snippet; a second copy on a page only initialises new steppers. */
 (function () {
@@ -103,7 +104,9 @@
     });
     frames.forEach(function (f) { f.addEventListener("click", function () { root.focus(); }); });
     root.plocGo = go;  // for tests and for a page that wants to open at a given step
-    go(0);
+    // A link may open a stepper at a frame: page.html#NAME=K (frames counted from 1, as shown).
+    var start = new RegExp("(?:^#|&)" + (root.getAttribute("data-name") || "-") + "=(\\d+)").exec(location.hash);
+    go(start ? parseInt(start[1], 10) - 1 : 0);
   }
 
   window.plocStepper = {

@@ -7,8 +7,8 @@ The C++ pipeline (gpu/cuda/src, include/ploc) is compiled into two nanobind modu
   `Config`'s own validation), and hands the C++ build one `ploc::Config` converted field by
   field from the Python one (`cxx_config`: a field only one side has fails by name) and one
   `ploc::Policy` of speed-only knobs;
-- returns `reference.result.BuildOutput`, and in debug mode (`record` given) fills the
-  `TraceRecorder` exactly as reference/sequential.py does, from the arrays the C++ build kept;
+- returns `ploc.reference.spec.result.BuildOutput`, and in debug mode (`record` given) fills the
+  `TraceRecorder` exactly as reference/spec/sequential.py does, from the arrays the C++ build kept;
   the fast mode records nothing and pays nothing for recording;
 - exposes `trace_rays`, the closest-hit traversal of a canonical BVH in either backend.
 """

@@ -78,8 +78,9 @@ def figures(folder: Path, rows: list[dict] | None = None) -> list[Path]:
     rows = rows or trace_trees()
     fig = Figure(figsize=(15, 3.8), layout="constrained")
     axs = fig.subplots(1, len(rows) + 1)
-    axs[0].imshow(shading(SCENE, rows[0]["prim"], WIDTH), cmap="gray", origin="lower", vmin=0, vmax=1)
-    axs[0].set_title(f"{SCENE}\n{WIDTH} x {WIDTH} primary rays", fontsize=10)
+    width = rows[0]["prim"].shape[0]
+    axs[0].imshow(shading(SCENE, rows[0]["prim"], width), cmap="gray", origin="lower", vmin=0, vmax=1)
+    axs[0].set_title(f"{SCENE}\n{width} x {width} primary rays", fontsize=10)
     top = max(float(r["visit_image"].max()) for r in rows)
     for ax, r in zip(axs[1:], rows):
         image = ax.imshow(r["visit_image"], cmap="inferno", origin="lower", vmin=0, vmax=top)

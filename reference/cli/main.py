@@ -50,10 +50,17 @@ def _signals_unwind():
             signal.signal(s, handler)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a usage error as one line like every other error (exit 2)."""
+
+    def error(self, message: str):
+        self.exit(2, f"ploc: error: {self.prog}: {' '.join(message.split())} (see `{self.prog} --help`)\n")
+
+
 def parser() -> argparse.ArgumentParser:
     from ploc.reference.spec import __version__
 
-    p = argparse.ArgumentParser(prog="ploc", description="PLOC Lab: build, trace, compare and inspect PLOC BVHs.")
+    p = _Parser(prog="ploc", description="PLOC Lab: build, trace, compare and inspect PLOC BVHs.")
     p.add_argument("--version", action="version", version=f"ploc-lab {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in SUBCOMMANDS:
@@ -75,11 +82,10 @@ def _safe_streams() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     _safe_streams()
-    from ploc.reference.spec.archive import forget_inputs, remove_temporaries
+    from ploc.reference.spec.archive import guarding_inputs, remove_temporaries
 
-    forget_inputs()
     try:
-        with _signals_unwind():
+        with _signals_unwind(), guarding_inputs():
             args = parser().parse_args(argv)
             return args.run(args)
     except Interrupted as e:
@@ -92,6 +98,10 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except PlocError as e:
         return _error(e)
+    except SystemExit as e:  # argparse (exit 2 with its line above, 0 for --help); a learner's exit() is the lessons'
+        if isinstance(e.code, int) or e.code is None:
+            raise
+        return _error(e.code)
     except BrokenPipeError:
         # The reader of our output went away (`ploc ... | head`): stop quietly, and keep Python
         # from complaining when it flushes stdout at exit.

@@ -130,18 +130,29 @@ _CHUNK = 1 << 20
 
 
 _INPUTS: set[tuple[int, int]] = set()
+_GUARDING = [False]
 
 
 def note_input(path: str | os.PathLike) -> None:
-    """Remember that this run reads `path`, so no output of the run may replace it."""
+    """Remember that this command reads `path`, so no output of it may replace it (inside `guarding_inputs`)."""
+    if not _GUARDING[0]:
+        return
     with contextlib.suppress(OSError):
         st = os.stat(path)
         _INPUTS.add((st.st_dev, st.st_ino))
 
 
-def forget_inputs() -> None:
-    """Clear the inputs noted so far (a new run in the same process, e.g. the tests)."""
+@contextlib.contextmanager
+def guarding_inputs():
+    """One command (the CLI wraps each in this): the files it reads may not be replaced by what it
+    writes. Outside, a library user may read a file and write it back on purpose."""
     _INPUTS.clear()
+    _GUARDING[0] = True
+    try:
+        yield
+    finally:
+        _GUARDING[0] = False
+        _INPUTS.clear()
 
 
 def regular_input(path: str | os.PathLike, error: type[PlocError] = TraceError, what: str = "file") -> Path:

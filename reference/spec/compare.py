@@ -62,9 +62,11 @@ def _value(x):
 def _first_difference(a: np.ndarray, b: np.ndarray) -> int | None:
     """Index of the first differing row (bit-wise for floats), the shorter length if only lengths differ."""
     n = min(len(a), len(b))
+    if n == 0:
+        return None if len(a) == len(b) else 0
     av, bv = np.ascontiguousarray(a[:n]), np.ascontiguousarray(b[:n])
     if av.dtype != bv.dtype or av.shape[1:] != bv.shape[1:]:
-        return 0 if n else (None if len(a) == len(b) else 0)
+        return 0
     if av.dtype.kind in "fc":
         av, bv = av.view(np.uint8).reshape(n, -1), bv.view(np.uint8).reshape(n, -1)
     diff = av != bv

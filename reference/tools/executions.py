@@ -103,9 +103,11 @@ REGISTRY: dict[str, Execution] = {
         Execution("aac-hq", "baseline: AAC-HQ (Gu 2013), approximate agglomerative clustering, delta 20, eps 0.1",
                   "ploc.reference.tools.baselines.aac:build_aac_hq", kind="baseline"),
         Execution("hploc", "baseline: H-PLOC (Benthin 2024), PLOC inside LBVH subtrees, budget 16, numpy",
-                  "ploc.reference.tools.baselines.hploc.vectorized:build_hploc", kind="baseline"),
+                  "ploc.reference.tools.baselines.hploc.vectorized:build_hploc", kind="baseline",
+                  supports=tuple(f for f in CONFIG_FIELDS if f != "radius_schedule")),  # one fixed radius
         Execution("hploc-sequential", "baseline: H-PLOC's plain-loop specification (bit-equal to hploc), small scenes",
-                  "ploc.reference.tools.baselines.hploc.sequential:build_hploc_sequential", kind="baseline"),
+                  "ploc.reference.tools.baselines.hploc.sequential:build_hploc_sequential", kind="baseline",
+                  supports=tuple(f for f in CONFIG_FIELDS if f != "radius_schedule")),
     )
 }
 

@@ -39,11 +39,12 @@ def _scene_case(file: hostile.HostileFile) -> Case:
         return ["build", str(path), "--impl", "vectorized", "--out", _p(folder, "out.bvh"), "--json", "--no-metrics"]
 
     reader = {".npy": "npy", ".obj": "obj", ".ply": "ply", ".stl": "stl", ".glb": "gltf", ".gltf": "gltf"}
-    kind = "paths" if file.make() is None or file.name.endswith(".xyz") else reader[Path(file.name).suffix]
+    folder_case = file.expect == ("is a directory",)  # make() gives None: a folder of that name
+    kind = "paths" if folder_case or file.name.endswith(".xyz") else reader[Path(file.name).suffix]
     valid = file.expect is None
     return Case(f"scene-{file.name}", f"scene:{kind}", setup, code=0 if valid else 2,
                 # a folder given to `ploc build` is an animation's folder of frames
-                words=() if valid else ("folder",) if file.make() is None else tuple(file.expect),
+                words=() if valid else ("folder",) if folder_case else tuple(file.expect),
                 outputs=("out.bvh",) if valid else (),
                 max_mb=96 if "huge-header" in file.name or "instanced" in file.name else 64)
 
@@ -215,8 +216,8 @@ CONTAINER = [
          words=("nesting depth",)),
     Case("meta-deep-300", "archive", _compare(_meta({"x": json.loads("[" * 300 + "]" * 300)})),
          words=("nesting depth", "PLOC_MAX_NESTING_DEPTH")),
-    Case("meta-bomb", "archive", _compare(lambda p: _raw_zip(p, {"meta.json": b"{" + b" " * (300 << 20) + b"}"})),
-         words=("meta.json size", "PLOC_MAX_META_BYTES"), max_seconds=20),
+    Case("meta-bomb", "archive", _compare(lambda p: _raw_zip(p, {"meta.json": b"{" + b" " * (48 << 20) + b"}"})),
+         words=("meta.json size", "PLOC_MAX_META_BYTES")),
     Case("meta-bomb-lying-size", "archive", _compare(_lying_meta), words=("corrupt",)),
     Case("meta-claims-4gb", "archive", _compare(_claims_huge_meta), words=("meta.json size 4294967295",)),
     Case("meta-not-json", "archive", _compare(lambda p: _raw_zip(p, {"meta.json": b"{nope"})), words=("not valid JSON",)),

@@ -96,7 +96,7 @@ class Case:
     max_seconds: float = 10.0
     outputs: tuple[str, ...] = ()                # files the command may leave (a success's output)
     env: dict = field(default_factory=dict)
-    argparse: bool = False                       # an argparse usage error: two lines (usage, error)
+    argparse: bool = False                       # an argparse usage error (one line too, pointing at --help)
 
 
 def check(case: Case, folder: Path) -> Outcome:
@@ -107,13 +107,12 @@ def check(case: Case, folder: Path) -> Outcome:
     if case.code == 2:
         lines = outcome.stderr.strip().splitlines()
         assert lines, f"no message; {where}"
+        assert len(lines) == 1, f"an error must be one line, got {len(lines)}; {where}"
+        assert lines[0].startswith("ploc: error: "), where
+        assert "Traceback" not in outcome.stderr and "internal error" not in outcome.stderr, where
         if case.argparse:
-            assert lines[-1].startswith("ploc") and "error:" in lines[-1], where
-        else:
-            assert len(lines) == 1, f"an error must be one line, got {len(lines)}; {where}"
-            assert lines[0].startswith("ploc: error: "), where
-            assert "Traceback" not in outcome.stderr and "internal error" not in outcome.stderr, where
-        text = lines[-1] if case.argparse else lines[0]
+            assert "--help" in lines[0], where
+        text = lines[0]
         missing = [w for w in case.words if w not in text]
         assert not missing, f"the first line lacks {missing}; {where}"
     else:

@@ -3,6 +3,7 @@ the message, peak memory, time, and nothing left behind (harness.check asserts t
 
 from __future__ import annotations
 
+import importlib
 from collections import Counter
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 from ploc.reference import Config, build, load_scene
 from ploc.reference.cli.main import main
 from ploc.reference.spec.trace import Trace
+from ploc.reference.tools.stress import hostile
 from tests.hostile.cases import BASE, CASES
 from tests.hostile.harness import check
 
@@ -28,6 +30,15 @@ def base_files(tmp_path_factory):
     BASE.bvh = folder / "base.bvh"
     assert main(["build", str(BASE.scene), "--impl", "vectorized", "--leaves", "adaptive", "--out", str(BASE.bvh),
                  "--json", "--no-metrics"]) == 0
+    # Import what the commands import lazily (trimesh and its loaders, the visualizers) before any
+    # case is timed and measured: a first import under tracemalloc on a busy CI core takes seconds.
+    for name, make in hostile.SEEDS.items():
+        path = folder / name
+        path.write_bytes(make())
+        load_scene(str(path))
+    importlib.import_module("ploc.viz.pyvista3d")
+    importlib.import_module("ploc.viz.animate")
+    importlib.import_module("ploc.viz.stepper")
     yield
 
 

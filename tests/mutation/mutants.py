@@ -60,6 +60,11 @@ MUTANTS = [
          "return (spread_bits(q[:, 2]) << np.uint64(2)) | (spread_bits(q[:, 1]) << np.uint64(1)) | spread_bits(q[:, 0])"))),
     Mutant("frame-exponent-plus-one", "the frame scales the scene into [0.25, 0.5) instead of [0.5, 1)", (
         (GEO, "exponent = int(np.frexp(largest)[1])", "exponent = int(np.frexp(largest)[1]) + 1"),)),
+    Mutant("nonflat-keeps-a-third", "morton_axes=nonflat: the spreading axes keep bits/3 bits each", (
+        (MOR, "k = morton_bits // len(axes) if axes else 0", "k = morton_bits // 3 if axes else 0"),)),
+    Mutant("extended-size-scale-halved", "extended codes: the box size quantised with one size bit fewer", (
+        (MOR, "size_scale = quantisation_scale(box_size(d[0], d[1], d[2]), SIZE_BITS[morton_bits])",
+         "size_scale = quantisation_scale(box_size(d[0], d[1], d[2]), SIZE_BITS[morton_bits] - 1)"),)),
     Mutant("quantisation-scale-minus-one", "cells scaled by (2^k - 1) / extent instead of 2^k / extent", (
         (MOR, "scale = F32(2.0**k) / extent", "scale = F32(2.0**k - 1) / extent"),)),
 ]

@@ -8,8 +8,9 @@ still shows here. What is checked, step by step:
 
 - frame: E with max|x| * 2^-E in [0.5, 1) (clamped to +-126, 0 for all zeros); the centroid
   bounds in that frame with a -0.0 bound written as +0.0; the quantisation scales 2^k / extent;
-- Morton codes (plain codes; the sort is checked for every layout): cell q = min(floor((c - lo)
-  * scale), 2^k - 1), bits interleaved x first; the order sorts by (code, primitive index);
+- Morton codes in each layout (plain, flat axes left out, extended with size bits; see
+  expected_codes): cell q = min(floor((c - lo) * scale), 2^k - 1), bits interleaved x first; the
+  order sorts by (code, primitive index);
 - leaves: node N-1+i holds the box of the i-th sorted primitive, bit for bit;
 - per iteration k: every nn lies in the window |nn - i| <= radius_at(k) (the schedule read from
   the Config, GROW's formula stated here), its distance is SA(box_i u box_nn) and no candidate
@@ -36,7 +37,6 @@ import math
 import numpy as np
 
 F = np.float32
-INT_FIELDS = ("clusters", "nn", "new_node", "next_position")
 
 
 class TraceViolation(AssertionError):
@@ -131,26 +131,71 @@ def _check_morton(A, frame_boxes, config, n):
         fail("sort", f"positions {first}, {first + 1} are out of (code, index) order: {key[first]} > {key[first + 1]}")
     if codes.size and int(codes.max()) >> config.morton_bits:
         fail("morton", f"a code exceeds {config.morton_bits} bits")
-    if config.morton_extended:
-        return  # the size bits' layout is not restated here; the order above still holds
-    k = config.morton_bits // 3
-    with np.errstate(over="ignore", divide="ignore"):
-        scale = np.where(hi - lo > 0, F(2.0**k) / (hi - lo), F(0.0)).astype(F)
-    scale = np.where(np.isfinite(scale), scale, F(0.0)).astype(F)
-    if config.morton_axes == "nonflat" and (scale == 0).any():
-        return  # a flat axis's bits go to the others: a different layout, not restated here
+    scale, want = expected_codes(c, lo, hi, frame_boxes, config)
     if not same_bits(A["morton/frame_scale"], scale):
-        fail("frame", f"frame_scale {A['morton/frame_scale'].tolist()}, 2^{k}/extent is {scale.tolist()}")
-    q = np.minimum(np.floor((c - lo) * scale), F(2**k - 1)).astype(np.uint64)
-    want = np.zeros(n, np.uint64)
-    for b in range(k):
-        for axis in range(3):  # x first: bit b of qx lands at 3b+2, of qy at 3b+1, of qz at 3b
-            bit = (q[:, axis] >> np.uint64(b)) & np.uint64(1)
-            want |= bit << np.uint64(3 * b + 2 - axis)
+        fail("frame", f"frame_scale {A['morton/frame_scale'].tolist()}, the layout gives {scale.tolist()}")
     wrong = np.flatnonzero(want != codes)
     if wrong.size:
         p = int(wrong[0])
-        fail("morton", f"primitive {p}: code {int(codes[p]):#x}, cells {q[p].tolist()} give {int(want[p]):#x}")
+        fail("morton", f"primitive {p}: code {int(codes[p]):#x}, the layout gives {int(want[p]):#x}")
+
+
+def scale_for(extent: np.ndarray, k: int) -> np.ndarray:
+    """2^k / extent per axis in float32; 0 for a flat axis or where the division overflows."""
+    with np.errstate(over="ignore", divide="ignore"):
+        scale = np.where(extent > 0, F(2.0**k) / extent, F(0.0)).astype(F)
+    return np.where(np.isfinite(scale), scale, F(0.0)).astype(F)
+
+
+def interleave(cells: list[np.ndarray], k: int) -> np.ndarray:
+    """The first axis first: with m axes, code bit m*b + (m-1-j) is bit b of the j-th axis's cell."""
+    m = len(cells)
+    code = np.zeros(len(cells[0]) if cells else 0, np.uint64)
+    for b in range(k):
+        for j, q in enumerate(cells):
+            code |= ((q >> np.uint64(b)) & np.uint64(1)) << np.uint64(m * b + (m - 1 - j))
+    return code
+
+
+def expected_codes(c, lo, hi, frame_boxes, config):
+    """(frame scale, codes) of the three layouts, as docs/design.md step 2 and the Config state them:
+    plain: k = bits/3 per axis; cell q = min(floor((c - lo) * 2^k/extent), 2^k - 1), x first.
+    "nonflat": the m axes with a non-zero plain scale get k = bits // m each (clamped on
+        integers, cells may exceed float32's exact range); flat axes contribute nothing.
+    extended (Vinkler et al. 2017): S = 3 (30-bit) or 6 (63-bit) size bits, k = (bits - S)/3;
+        the size (dx + dy) + dz of each box, quantised by 2^S / size(scene box) into S bits, one
+        bit after every 6 spatial bits from the top of the code, the low 3k - 6S bits untouched."""
+    n, bits = len(c), config.morton_bits
+    if config.morton_extended:
+        size_bits = {30: 3, 63: 6}[bits]
+        k = (bits - size_bits) // 3
+        scale = scale_for(hi - lo, k)
+        q = np.minimum(np.floor((c - lo) * scale), F(2**k - 1)).astype(np.uint64)
+        spatial = interleave([q[:, 0], q[:, 1], q[:, 2]], k)
+        d = frame_boxes[:, 1] - frame_boxes[:, 0]
+        size = (d[:, 0] + d[:, 1]) + d[:, 2]
+        scene = frame_boxes[:, 1].max(axis=0) - frame_boxes[:, 0].min(axis=0)
+        size_scale = scale_for(np.array([(scene[0] + scene[1]) + scene[2]], F), size_bits)[0]
+        cell = np.minimum(np.floor(size * size_scale), F(2**size_bits - 1)).astype(np.uint64)
+        low_bits = 3 * k - 6 * size_bits
+        high, low = spatial >> np.uint64(low_bits), spatial & np.uint64((1 << low_bits) - 1)
+        out = np.zeros(n, np.uint64)
+        for g in range(size_bits):  # group g from the least significant: 6 spatial bits, then a size bit
+            group = (((high >> np.uint64(6 * g)) & np.uint64(63)) << np.uint64(1)) | ((cell >> np.uint64(g)) & np.uint64(1))
+            out |= group << np.uint64(7 * g)
+        return scale, (out << np.uint64(low_bits)) | low
+    k = bits // 3
+    scale = scale_for(hi - lo, k)
+    axes = [a for a in range(3) if scale[a] > 0]
+    if config.morton_axes == "nonflat" and len(axes) < 3:
+        if not axes:
+            return np.zeros(3, F), np.zeros(n, np.uint64)
+        k = bits // len(axes)
+        scale = np.array([scale_for(np.array([hi[a] - lo[a]], F), k)[0] if a in axes else F(0.0) for a in range(3)], F)
+        cells = [np.minimum(np.floor((c[:, a] - lo[a]) * scale[a]).astype(np.uint64), np.uint64(2**k - 1)) for a in axes]
+        return scale, cells[0] if len(axes) == 1 else interleave(cells, k)
+    q = np.minimum(np.floor((c - lo) * scale), F(2**k - 1)).astype(np.uint64)
+    return scale, interleave([q[:, 0], q[:, 1], q[:, 2]], k)
 
 
 def _check_leaves(A, boxes, order, n):

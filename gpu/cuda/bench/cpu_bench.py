@@ -9,7 +9,7 @@ Builders, all on every core of this machine and all timed from primitives alread
 - obvhs: the Rust crate obvhs 0.4's PLOC at search distance 14 (rayon), gpu/cuda/bench/obvhs_ploc,
   timing only its build_with_bvh call, builder and tree reused between builds as its docs advise;
 - Embree: rtcCommitScene at RTC_BUILD_QUALITY_MEDIUM (binned SAH, BVH4/8 with leaves), through
-  reference/embree.py.
+  reference/tools/embree.py.
 Rounds interleave the builders (native, obvhs, Embree, native, ...) so that a burst of load from
 other processes on a shared machine hits all of them alike; each round takes the median of
 `--repeats` builds and the report takes the median over rounds. Ratios > 1 mean native is faster.

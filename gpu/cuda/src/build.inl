@@ -1,6 +1,6 @@
 // The PLOC pipeline, written once and compiled twice: by g++ with Thrust's OpenMP system into the
 // native backend (build_native.cpp), and by nvcc into the CUDA backend (build_cuda.cu). The
-// steps are the reference's (reference/sequential.py); each lives in include/ploc/device/.
+// steps are the reference's (reference/spec/sequential.py); each lives in include/ploc/device/.
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -27,7 +27,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
-// One pass over the input: the first primitive reference/scenes/validate.py would reject (or n),
+// One pass over the input: the first primitive reference/spec/scene.py would reject (or n),
 // and the largest coordinate magnitude (the normalised frame's E).
 struct InputSummary {
   int64_t first_bad;

@@ -211,7 +211,7 @@ void bind_config(nb::module_& m) {
 }  // namespace
 
 NB_MODULE(PLOC_MODULE, m) {
-  m.doc() = "PLOC (Meister and Bittner 2018) on CCCL: bit-exact with reference/sequential.py";
+  m.doc() = "PLOC (Meister and Bittner 2018) on CCCL: bit-exact with reference/spec/sequential.py";
   static nb::exception<ploc::DeviceError> device_error(m, "DeviceError", PyExc_RuntimeError);
   nb::register_exception_translator([](const std::exception_ptr& p, void*) {
     try {

@@ -4,8 +4,10 @@ and time to image per scene), rebuilt from a bench run's rows.
 One table per scene, one row per method in the paper's order: LBVH, HLBVH, ATRBVH, AAC-fast,
 AAC-HQ, PLOC at r = 14 and at its best measured r, H-PLOC, and the full-sweep SAH builder as
 the quality reference; columns SAH cost, build time and time to image at the low and the high
-sample budget (build + trace, image.py). Every builder here is numpy on one thread, so the times
-compare like with like; adaptive leaves everywhere, as in the paper.
+sample budget (build + trace, image.py), and, beyond the paper's columns, the measured ray cost
+per ray (c_T·node visits + c_I·triangle tests on the bench rays: deterministic, where the
+trace times of a small image are noisy). Every builder here is numpy on one thread, so the
+times compare like with like; adaptive leaves everywhere, as in the paper.
 """
 
 from __future__ import annotations
@@ -46,6 +48,14 @@ def _ms(seconds) -> str:
     return "" if seconds is None else f"{seconds * 1e3:,.0f}"
 
 
+def _ray_cost(row: dict) -> str:
+    ray = row.get("ray_cost")
+    if not ray:
+        return ""
+    c_t, c_i = row.get("sah_constants", (3.0, 2.0))
+    return f"{c_t * ray['node_visits'] + c_i * ray['prim_tests']:.1f}"
+
+
 def markdown(rows: list[dict]) -> str:
     lines = []
     for scene in dict.fromkeys(r["scene"] for r in rows):
@@ -54,12 +64,12 @@ def markdown(rows: list[dict]) -> str:
             continue
         n = table[0][1]["primitives"]
         lines += [f"**{scene}** ({n:,} triangles)", "",
-                  "| method | SAH cost | build ms | image 8 spp ms | image 128 spp ms |",
-                  "|---|---:|---:|---:|---:|"]
+                  "| method | SAH cost | build ms | image 8 spp ms | image 128 spp ms | ray cost |",
+                  "|---|---:|---:|---:|---:|---:|"]
         for label, r in table:
             tti = r.get("time_to_image", {})
             lines.append(f"| {label} | {r['sah_cost']:.2f} | {_ms(r.get('build_seconds'))} | "
                          f"{_ms(tti.get('low', {}).get('total_seconds'))} | "
-                         f"{_ms(tti.get('high', {}).get('total_seconds'))} |")
+                         f"{_ms(tti.get('high', {}).get('total_seconds'))} | {_ray_cost(r)} |")
         lines.append("")
     return "\n".join(lines)

@@ -221,7 +221,7 @@ def _check_stl(file: Path, source: str) -> bool:
         MAX_PRIMITIVES.check(count, source, "STL triangle count", SceneError)
         return False
     if head.lstrip().lower().startswith(b"solid"):
-        MAX_PRIMITIVES.check(file.read_bytes().lower().count(b"endloop"), source, "STL facet count", SceneError)
+        MAX_PRIMITIVES.check(_count_word(file, b"endloop"), source, "STL facet count", SceneError)
         return True
     if count is None:
         raise SceneError(f"{source}: not an STL file: {size} bytes, shorter than the "
@@ -232,6 +232,19 @@ def _check_stl(file: Path, source: str) -> bool:
                          f"but the file has {size} bytes")
     raise SceneError(f"{source}: binary STL has {size - expected} bytes of trailing data: "
                      f"{declared} but the file has {size} bytes")
+
+
+def _count_word(file: Path, word: bytes, chunk: int = 1 << 24) -> int:
+    """Case-insensitive occurrences of `word` in a file, read in chunks (memory stays one chunk)."""
+    count, tail = 0, b""
+    with open(file, "rb") as handle:
+        while block := handle.read(chunk):
+            text = tail + block.lower()
+            count += text.count(word)
+            # Carry the last len(word) - 1 bytes: too short to hold the word, long enough to
+            # complete one split across two chunks.
+            tail = text[-(len(word) - 1):]
+    return count
 
 
 PLY_SCALAR_BYTES = {

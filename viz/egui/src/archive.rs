@@ -256,7 +256,7 @@ pub fn read<R: Read + Seek>(mut r: R, fmt: &str, max_version: i64) -> Result<Arc
         check_ratio(&member, size, entry.compressed_size())?;
         inflated = inflated.saturating_add(size);
         MAX_INFLATED_BYTES.check(inflated, "inflated bytes")?;
-        let array = read_npy_member(entry, &member, &dtype, &shape, nbytes, total_limit).map_err(|e| {
+        let array = read_npy_member(entry, &dtype, &shape, nbytes, total_limit).map_err(|e| {
             if e.starts_with("bad .npy") || e.contains("header says") { format!("member {member}: {e}") } else { corrupt(format!("{member}: {e}")) }
         })?;
         arrays.insert(name, array);
@@ -274,7 +274,7 @@ fn check_ratio(member: &str, size: u64, compressed: u64) -> Result<(), String> {
 
 /// Inflate one `.npy` member into an array of its declared size: the header first (at most
 /// NPY_MAX_HEADER_BYTES), checked against meta.json, then exactly `nbytes` of data, then the end.
-fn read_npy_member(mut f: impl Read, member: &str, dtype: &str, shape: &[usize], nbytes: u64, total_limit: u64) -> Result<RawArray, String> {
+fn read_npy_member(mut f: impl Read, dtype: &str, shape: &[usize], nbytes: u64, total_limit: u64) -> Result<RawArray, String> {
     let mut head = [0u8; 10];
     f.read_exact(&mut head).map_err(|e| format!("bad .npy header ({e})"))?;
     let (header_len, extra) = npy::header_length(&head, &mut f).map_err(|e| format!("bad .npy header ({e})"))?;

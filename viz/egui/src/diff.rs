@@ -13,6 +13,7 @@
 
 use serde_json::Value;
 
+use crate::npy::RawArray;
 use crate::steps::{Phase, Step, index_of, steps};
 use crate::trace::{Trace, python_repr};
 
@@ -93,6 +94,9 @@ pub struct Divergence {
     pub a: Val,
     pub b: Val,
     pub what: String,
+    /// The trace array (or `meta/KEY`) holding the first difference, and its row there.
+    pub array: Option<String>,
+    pub element: Option<i64>,
 }
 
 impl std::fmt::Display for Divergence {
@@ -104,7 +108,11 @@ impl std::fmt::Display for Divergence {
         if let Some(i) = self.index {
             where_.push(format!("{} {i}", self.what));
         }
-        write!(f, "first divergence at {}: {} is {} in A, {} in B", where_.join(", "), self.field, self.a.repr(), self.b.repr())
+        write!(f, "first divergence at {}: {} is {} in A, {} in B", where_.join(", "), self.field, self.a.repr(), self.b.repr())?;
+        if let (Some(array), Some(element)) = (&self.array, self.element) {
+            write!(f, " ({array}[{element}])")?;
+        }
+        Ok(())
     }
 }
 
@@ -118,6 +126,8 @@ impl Divergence {
         match self.step.as_str() {
             "input" | "morton" => 0,
             "sort" | "boxes" => 1,
+            // A whole-array difference has no iteration: show the last step.
+            "clusters" | "search" | "merge" | "compaction" if self.iteration.is_none() => last,
             "clusters" | "search" => at(Phase::NearestNeighbours, it),
             "merge" => at(Phase::MutualMerges, it),
             "compaction" => at(Phase::Compaction, it),
@@ -131,9 +141,11 @@ impl Divergence {
     pub fn to_json(&self) -> String {
         let opt = |v: Option<i64>| v.map_or("null".to_string(), |v| v.to_string());
         format!(
-            "{{\"a\": {}, \"b\": {}, \"field\": {}, \"index\": {}, \"iteration\": {}, \"message\": {}, \"step\": {}, \"what\": {}}}",
+            "{{\"a\": {}, \"array\": {}, \"b\": {}, \"element\": {}, \"field\": {}, \"index\": {}, \"iteration\": {}, \"message\": {}, \"step\": {}, \"what\": {}}}",
             self.a.to_json(),
+            self.array.as_ref().map_or("null".to_string(), |a| Value::String(a.clone()).to_string()),
             self.b.to_json(),
+            opt(self.element),
             Value::String(self.field.clone()),
             opt(self.index),
             opt(self.iteration.map(|k| k as i64)),
@@ -213,7 +225,43 @@ fn first_difference<T: Row>(a: &[T], b: &[T]) -> Option<usize> {
     (a.len() != b.len()).then_some(n)
 }
 
-fn check<T: Row>(step: &str, field: &str, a: &[T], b: &[T], what: &str, iteration: Option<usize>, index_map: Option<&[usize]>) -> Option<Divergence> {
+/// Where the rows a check compares sit in their trace array (compare._check's `rows`).
+#[derive(Clone, Copy)]
+enum Rows<'a> {
+    /// Row i is element i.
+    Same,
+    /// Row i is element base + i (one iteration's slice).
+    From(usize),
+    /// Row i is element ids[i] (the new nodes of a merge).
+    Ids(&'a [usize]),
+}
+
+impl Rows<'_> {
+    fn element(self, i: usize) -> Option<i64> {
+        match self {
+            Rows::Same => Some(i as i64),
+            Rows::From(base) => Some((base + i) as i64),
+            Rows::Ids(ids) => match ids.get(i) {
+                Some(&e) => Some(e as i64),
+                // Only the lengths differ: the first missing row follows the last compared one.
+                None => ids.last().map(|&e| e as i64 + 1),
+            },
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn check<T: Row>(
+    step: &str,
+    field: &str,
+    a: &[T],
+    b: &[T],
+    what: &str,
+    iteration: Option<usize>,
+    index_map: Option<&[usize]>,
+    array: &str,
+    rows: Rows<'_>,
+) -> Option<Divergence> {
     let i = first_difference(a, b)?;
     let missing = || Val::Text("<missing>".into());
     Some(Divergence {
@@ -224,97 +272,18 @@ fn check<T: Row>(step: &str, field: &str, a: &[T], b: &[T], what: &str, iteratio
         a: a.get(i).map_or_else(missing, |v| v.val()),
         b: b.get(i).map_or_else(missing, |v| v.val()),
         what: what.into(),
+        array: Some(array.into()),
+        element: rows.element(i),
     })
 }
 
-fn whole(step: &str, field: &str, iteration: Option<usize>, a: Val, b: Val) -> Divergence {
-    Divergence { step: step.into(), field: field.into(), index: None, iteration, a, b, what: "cluster".into() }
+#[allow(clippy::too_many_arguments)]
+fn whole(step: &str, field: &str, iteration: Option<usize>, a: Val, b: Val, what: &str, array: &str, element: Option<i64>) -> Divergence {
+    Divergence { step: step.into(), field: field.into(), index: None, iteration, a, b, what: what.into(), array: Some(array.into()), element }
 }
 
 fn gather<T: Copy>(values: &[T], ids: &[usize]) -> Vec<T> {
     ids.iter().filter_map(|&i| values.get(i).copied()).collect()
-}
-
-/// None when the two traces record the same run bit for bit; else the first divergence.
-pub fn first_divergence(a: &Trace, b: &Trace) -> Option<Divergence> {
-    for key in ["config", "primitives"] {
-        let (va, vb) = (a.meta.get(key).cloned().unwrap_or(Value::Null), b.meta.get(key).cloned().unwrap_or(Value::Null));
-        if va != vb {
-            return Some(whole("input", key, None, Val::Json(va), Val::Json(vb)));
-        }
-    }
-    let d = check("morton", "frame/exponent", &[a.exponent], &[b.exponent], "axis", None, None)
-        .or_else(|| check("morton", "morton/frame_lo", &a.frame_lo, &b.frame_lo, "axis", None, None))
-        .or_else(|| check("morton", "morton/frame_hi", &a.frame_hi, &b.frame_hi, "axis", None, None))
-        .or_else(|| check("morton", "morton/frame_scale", &a.frame_scale, &b.frame_scale, "axis", None, None))
-        .or_else(|| check("morton", "code", &a.codes, &b.codes, "primitive", None, None))
-        .or_else(|| check("sort", "order", &a.order, &b.order, "position", None, None))
-        .or_else(|| {
-            let leaves = a.first_leaf()..a.node_count();
-            check("boxes", "leaf lo", &a.node_lo[leaves.clone()], &b.node_lo[leaves.clone()], "position", None, None)
-                .or_else(|| check("boxes", "leaf hi", &a.node_hi[leaves.clone()], &b.node_hi[leaves], "position", None, None))
-        });
-    if d.is_some() {
-        return d;
-    }
-    for k in 0..a.iterations().min(b.iterations()) {
-        // A trace built in memory (the tests, a tool) may hold offsets its arrays do not: the walk
-        // stops there and the whole-array pass below names the offsets.
-        if !sound(a, k) || !sound(b, k) {
-            return every_array(a, b);
-        }
-        let (ia, ib) = (a.iteration(k), b.iteration(k));
-        let it = Some(k);
-        let d = check("clusters", "clusters", ia.clusters, ib.clusters, "cluster", it, None)
-            .or_else(|| check("search", "nn", ia.nn, ib.nn, "cluster", it, None))
-            .or_else(|| check("search", "distance", ia.distance, ib.distance, "cluster", it, None))
-            .or_else(|| check("merge", "new_node", ia.new_node, ib.new_node, "cluster", it, None))
-            .or_else(|| {
-                let slots: Vec<usize> = (0..ia.len()).filter(|&i| ia.new_node[i] >= 0).collect();
-                let ids: Vec<usize> = slots.iter().map(|&i| ia.new_node[i] as usize).collect();
-                let s = Some(slots.as_slice());
-                check("merge", "node left", &gather(&a.left, &ids), &gather(&b.left, &ids), "cluster", it, s)
-                    .or_else(|| check("merge", "node right", &gather(&a.right, &ids), &gather(&b.right, &ids), "cluster", it, s))
-                    .or_else(|| check("merge", "node lo", &gather(&a.node_lo, &ids), &gather(&b.node_lo, &ids), "cluster", it, s))
-                    .or_else(|| check("merge", "node hi", &gather(&a.node_hi, &ids), &gather(&b.node_hi, &ids), "cluster", it, s))
-            })
-            .or_else(|| check("compaction", "next_position", ia.next_position, ib.next_position, "cluster", it, None));
-        if d.is_some() {
-            return d;
-        }
-    }
-    if a.iterations() != b.iterations() {
-        let k = Some(a.iterations().min(b.iterations()));
-        return Some(whole("iterations", "count", k, Val::Int(a.iterations() as i64), Val::Int(b.iterations() as i64)));
-    }
-    match (&a.collapse, &b.collapse) {
-        (Some(_), None) | (None, Some(_)) => {
-            return Some(whole("collapse", "present", None, Val::Bool(a.collapse.is_some()), Val::Bool(b.collapse.is_some())));
-        }
-        (Some(ca), Some(cb)) => {
-            let d = check("collapse", "primitives", &ca.primitives, &cb.primitives, "node", None, None)
-                .or_else(|| check("collapse", "area", &ca.area, &cb.area, "node", None, None))
-                .or_else(|| check("collapse", "cost_leaf", &ca.cost_leaf, &cb.cost_leaf, "node", None, None))
-                .or_else(|| check("collapse", "cost_interior", &ca.cost_interior, &cb.cost_interior, "node", None, None))
-                .or_else(|| check("collapse", "cost", &ca.cost, &cb.cost, "node", None, None))
-                .or_else(|| check("collapse", "collapsible", &ca.collapsible, &cb.collapsible, "node", None, None))
-                .or_else(|| check("collapse", "state", &ca.state, &cb.state, "node", None, None))
-                .or_else(|| check("collapse", "new_id", &ca.new_id, &cb.new_id, "node", None, None));
-            if d.is_some() {
-                return d;
-            }
-        }
-        (None, None) => {}
-    }
-    let (x, y) = (&a.bvh, &b.bvh);
-    check("bvh", "lo", &x.lo, &y.lo, "node", None, None)
-        .or_else(|| check("bvh", "hi", &x.hi, &y.hi, "node", None, None))
-        .or_else(|| check("bvh", "left", &x.left, &y.left, "node", None, None))
-        .or_else(|| check("bvh", "right", &x.right, &y.right, "node", None, None))
-        .or_else(|| check("bvh", "first", &x.first, &y.first, "node", None, None))
-        .or_else(|| check("bvh", "count", &x.count, &y.count, "node", None, None))
-        .or_else(|| check("bvh", "prims", &x.prims, &y.prims, "prims entry", None, None))
-        .or_else(|| every_array(a, b))
 }
 
 /// Whether iteration k's slice of the iteration arrays lies inside them.
@@ -324,181 +293,310 @@ fn sound(t: &Trace, k: usize) -> bool {
     lo <= hi && n.iter().all(|&len| hi <= len)
 }
 
-/// The names of every array a trace holds, in the order of the archive's sorted member names.
-pub fn array_names(t: &Trace) -> Vec<String> {
-    let mut names: Vec<String> = [
-        "frame/exponent",
-        "morton/frame_lo",
-        "morton/frame_hi",
-        "morton/frame_scale",
-        "morton/codes",
-        "sort/order",
-        "nodes/lo",
-        "nodes/hi",
-        "nodes/left",
-        "nodes/right",
-        "iterations/offsets",
-        "iterations/clusters",
-        "iterations/nn",
-        "iterations/distance",
-        "iterations/new_node",
-        "iterations/next_position",
-        "bvh/lo",
-        "bvh/hi",
-        "bvh/left",
-        "bvh/right",
-        "bvh/first",
-        "bvh/count",
-        "bvh/prims",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    if t.collapse.is_some() {
-        names.extend(crate::trace::COLLAPSE_FIELDS.iter().map(|f| format!("collapse/{f}")));
-    }
-    if t.triangles.is_some() {
-        names.push("scene/triangles".into());
-    }
-    names.extend(t.extra.keys().cloned());
-    names.sort();
-    names
-}
-
-/// One array of a trace by name, as comparable rows (None when the trace lacks it).
-fn rows(t: &Trace, name: &str) -> Option<Vec<u128>> {
-    fn bits<T: Row>(v: &[T]) -> Vec<u128> {
-        v.iter().map(|&x| x.bits()).collect()
-    }
-    let c = t.collapse.as_ref();
-    Some(match name {
-        "frame/exponent" => bits(&[t.exponent]),
-        "morton/frame_lo" => bits(&t.frame_lo),
-        "morton/frame_hi" => bits(&t.frame_hi),
-        "morton/frame_scale" => bits(&t.frame_scale),
-        "morton/codes" => bits(&t.codes),
-        "sort/order" => bits(&t.order),
-        "nodes/lo" => bits(&t.node_lo),
-        "nodes/hi" => bits(&t.node_hi),
-        "nodes/left" => bits(&t.left),
-        "nodes/right" => bits(&t.right),
-        "iterations/offsets" => bits(&t.offsets),
-        "iterations/clusters" => bits(&t.clusters),
-        "iterations/nn" => bits(&t.nn),
-        "iterations/distance" => bits(&t.distance),
-        "iterations/new_node" => bits(&t.new_node),
-        "iterations/next_position" => bits(&t.next_position),
-        "bvh/lo" => bits(&t.bvh.lo),
-        "bvh/hi" => bits(&t.bvh.hi),
-        "bvh/left" => bits(&t.bvh.left),
-        "bvh/right" => bits(&t.bvh.right),
-        "bvh/first" => bits(&t.bvh.first),
-        "bvh/count" => bits(&t.bvh.count),
-        "bvh/prims" => bits(&t.bvh.prims),
-        "collapse/primitives" => bits(&c?.primitives),
-        "collapse/area" => bits(&c?.area),
-        "collapse/cost_leaf" => bits(&c?.cost_leaf),
-        "collapse/cost_interior" => bits(&c?.cost_interior),
-        "collapse/cost" => bits(&c?.cost),
-        "collapse/collapsible" => bits(&c?.collapsible),
-        "collapse/state" => bits(&c?.state),
-        "collapse/new_id" => bits(&c?.new_id),
-        "scene/triangles" => t.triangles.as_ref()?.iter().flat_map(|tri| tri.iter().map(|&p| p.bits())).collect(),
-        other => {
-            // An array this debugger does not draw: its elements' bytes (dtype and shape are
-            // compared before, in every_array).
-            let raw = t.extra.get(other)?;
-            let item = crate::npy::item_size(&raw.descr).unwrap_or(1);
-            raw.data.chunks(item).map(|c| c.iter().rev().fold(0u128, |h, &b| (h << 8) | b as u128)).collect()
+/// None when the two traces record the same run bit for bit; else the first divergence.
+pub fn first_divergence(a: &Trace, b: &Trace) -> Option<Divergence> {
+    for key in ["config", "primitives"] {
+        let (va, vb) = (a.meta.get(key).cloned().unwrap_or(Value::Null), b.meta.get(key).cloned().unwrap_or(Value::Null));
+        if va != vb {
+            return Some(whole("input", key, None, Val::Json(va), Val::Json(vb), "cluster", &format!("meta/{key}"), None));
         }
-    })
+    }
+    let same = Rows::Same;
+    let d = check("morton", "frame/exponent", &[a.exponent], &[b.exponent], "axis", None, None, "frame/exponent", same)
+        .or_else(|| check("morton", "morton/frame_lo", &a.frame_lo, &b.frame_lo, "axis", None, None, "morton/frame_lo", same))
+        .or_else(|| check("morton", "morton/frame_hi", &a.frame_hi, &b.frame_hi, "axis", None, None, "morton/frame_hi", same))
+        .or_else(|| check("morton", "morton/frame_scale", &a.frame_scale, &b.frame_scale, "axis", None, None, "morton/frame_scale", same))
+        .or_else(|| check("morton", "code", &a.codes, &b.codes, "primitive", None, None, "morton/codes", same))
+        .or_else(|| check("sort", "order", &a.order, &b.order, "position", None, None, "sort/order", same))
+        .or_else(|| {
+            let leaves = a.first_leaf()..a.node_count();
+            let (la, lb) = (a.node_lo.get(leaves.clone())?, b.node_lo.get(leaves.clone()).unwrap_or(&[]));
+            let (ha, hb) = (a.node_hi.get(leaves.clone())?, b.node_hi.get(leaves).unwrap_or(&[]));
+            let rows = Rows::From(a.first_leaf());
+            check("boxes", "leaf lo", la, lb, "position", None, None, "nodes/lo", rows).or_else(|| check("boxes", "leaf hi", ha, hb, "position", None, None, "nodes/hi", rows))
+        });
+    if d.is_some() {
+        return d;
+    }
+    for k in 0..a.iterations().min(b.iterations()) {
+        let it = Some(k);
+        if a.offsets[k] != b.offsets[k] {
+            let (x, y) = (Val::Int(a.offsets[k] as i64), Val::Int(b.offsets[k] as i64));
+            return Some(whole("iterations", "start", it, x, y, "entry", "iterations/offsets", Some(k as i64)));
+        }
+        // A trace built in memory (the tests, a tool) may hold offsets its arrays do not: the walk
+        // stops there and the whole-array pass below names the offsets.
+        if !sound(a, k) || !sound(b, k) {
+            return every_array(a, b).or_else(|| every_meta(a, b));
+        }
+        let (ia, ib) = (a.iteration(k), b.iteration(k));
+        let count = ia.len().min(ib.len());
+        let rows = Rows::From(a.offsets[k]);
+        let d = check("clusters", "clusters", &ia.clusters[..count], &ib.clusters[..count], "cluster", it, None, "iterations/clusters", rows)
+            .or_else(|| check("search", "nn", &ia.nn[..count], &ib.nn[..count], "cluster", it, None, "iterations/nn", rows))
+            .or_else(|| check("search", "distance", &ia.distance[..count], &ib.distance[..count], "cluster", it, None, "iterations/distance", rows))
+            .or_else(|| check("merge", "new_node", &ia.new_node[..count], &ib.new_node[..count], "cluster", it, None, "iterations/new_node", rows))
+            .or_else(|| {
+                let slots: Vec<usize> = (0..ia.len()).filter(|&i| ia.new_node[i] >= 0).collect();
+                let ids: Vec<usize> = slots.iter().map(|&i| ia.new_node[i] as usize).collect();
+                let (s, r) = (Some(slots.as_slice()), Rows::Ids(&ids));
+                check("merge", "node left", &gather(&a.left, &ids), &gather(&b.left, &ids), "cluster", it, s, "nodes/left", r)
+                    .or_else(|| check("merge", "node right", &gather(&a.right, &ids), &gather(&b.right, &ids), "cluster", it, s, "nodes/right", r))
+                    .or_else(|| check("merge", "node lo", &gather(&a.node_lo, &ids), &gather(&b.node_lo, &ids), "cluster", it, s, "nodes/lo", r))
+                    .or_else(|| check("merge", "node hi", &gather(&a.node_hi, &ids), &gather(&b.node_hi, &ids), "cluster", it, s, "nodes/hi", r))
+            })
+            .or_else(|| check("compaction", "next_position", &ia.next_position[..count], &ib.next_position[..count], "cluster", it, None, "iterations/next_position", rows));
+        if d.is_some() {
+            return d;
+        }
+        if ia.len() != ib.len() {
+            let (x, y) = (Val::Int(ia.len() as i64), Val::Int(ib.len() as i64));
+            return Some(whole("clusters", "cluster count", it, x, y, "entry", "iterations/offsets", Some(k as i64 + 1)));
+        }
+    }
+    if a.iterations() != b.iterations() {
+        let k = a.iterations().min(b.iterations());
+        let (x, y) = (Val::Int(a.iterations() as i64), Val::Int(b.iterations() as i64));
+        return Some(whole("iterations", "count", Some(k), x, y, "cluster", "iterations/offsets", Some(k as i64 + 1)));
+    }
+    match (&a.collapse, &b.collapse) {
+        (Some(_), None) | (None, Some(_)) => {
+            let (x, y) = (Val::Bool(a.collapse.is_some()), Val::Bool(b.collapse.is_some()));
+            return Some(whole("collapse", "present", None, x, y, "cluster", "collapse/state", None));
+        }
+        (Some(ca), Some(cb)) => {
+            let c = |f: &str| format!("collapse/{f}");
+            let d = check("collapse", "primitives", &ca.primitives, &cb.primitives, "node", None, None, &c("primitives"), same)
+                .or_else(|| check("collapse", "area", &ca.area, &cb.area, "node", None, None, &c("area"), same))
+                .or_else(|| check("collapse", "cost_leaf", &ca.cost_leaf, &cb.cost_leaf, "node", None, None, &c("cost_leaf"), same))
+                .or_else(|| check("collapse", "cost_interior", &ca.cost_interior, &cb.cost_interior, "node", None, None, &c("cost_interior"), same))
+                .or_else(|| check("collapse", "cost", &ca.cost, &cb.cost, "node", None, None, &c("cost"), same))
+                .or_else(|| check("collapse", "collapsible", &ca.collapsible, &cb.collapsible, "node", None, None, &c("collapsible"), same))
+                .or_else(|| check("collapse", "state", &ca.state, &cb.state, "node", None, None, &c("state"), same))
+                .or_else(|| check("collapse", "new_id", &ca.new_id, &cb.new_id, "node", None, None, &c("new_id"), same));
+            if d.is_some() {
+                return d;
+            }
+        }
+        (None, None) => {}
+    }
+    let (x, y) = (&a.bvh, &b.bvh);
+    check("bvh", "lo", &x.lo, &y.lo, "node", None, None, "bvh/lo", same)
+        .or_else(|| check("bvh", "hi", &x.hi, &y.hi, "node", None, None, "bvh/hi", same))
+        .or_else(|| check("bvh", "left", &x.left, &y.left, "node", None, None, "bvh/left", same))
+        .or_else(|| check("bvh", "right", &x.right, &y.right, "node", None, None, "bvh/right", same))
+        .or_else(|| check("bvh", "first", &x.first, &y.first, "node", None, None, "bvh/first", same))
+        .or_else(|| check("bvh", "count", &x.count, &y.count, "node", None, None, "bvh/count", same))
+        .or_else(|| check("bvh", "prims", &x.prims, &y.prims, "prims entry", None, None, "bvh/prims", same))
+        .or_else(|| every_array(a, b))
+        .or_else(|| every_meta(a, b))
 }
 
-/// After the walk: the first array, by name, that differs anywhere (or that one trace lacks).
+/// The elements of one array of a trace, borrowed from the typed fields (nothing is copied).
+#[derive(Clone, Copy)]
+enum Elements<'a> {
+    I32(&'a [i32]),
+    U64(&'a [u64]),
+    Offsets(&'a [usize]),
+    F32(&'a [f32]),
+    U8(&'a [u8]),
+    Raw(&'a RawArray),
+}
+
+/// One array as compare.py's compare_all_arrays sees it: dtype, shape, and rows of elements.
+#[derive(Clone)]
+struct ArrayView<'a> {
+    descr: String,
+    shape: Vec<usize>,
+    elements: Elements<'a>,
+}
+
+impl ArrayView<'_> {
+    fn row_len(&self) -> usize {
+        self.shape.iter().skip(1).product()
+    }
+
+    fn rows(&self) -> usize {
+        if self.shape.is_empty() { 1 } else { self.shape[0] }
+    }
+
+    fn bits(&self, j: usize) -> u64 {
+        match self.elements {
+            Elements::I32(v) => v[j] as u32 as u64,
+            Elements::U64(v) => v[j],
+            Elements::Offsets(v) => v[j] as u64,
+            Elements::F32(v) => v[j].to_bits() as u64,
+            Elements::U8(v) => v[j] as u64,
+            Elements::Raw(r) => {
+                let item = crate::npy::item_size(&r.descr).unwrap_or(1);
+                r.data[j * item..(j + 1) * item].iter().rev().fold(0u64, |h, &b| (h << 8) | b as u64)
+            }
+        }
+    }
+
+    fn val(&self, j: usize) -> Val {
+        match self.elements {
+            Elements::I32(v) => Val::Int(v[j] as i64),
+            Elements::U64(v) => Val::Int(v[j] as i64),
+            Elements::Offsets(v) => Val::Int(v[j] as i64),
+            Elements::F32(v) => Val::Float(v[j] as f64),
+            Elements::U8(v) => Val::Int(v[j] as i64),
+            Elements::Raw(r) => raw_element(r, j).unwrap_or(Val::Text("<missing>".into())),
+        }
+    }
+
+    fn row_bits(&self, i: usize) -> impl Iterator<Item = u64> + '_ {
+        let w = self.row_len();
+        (i * w..(i + 1) * w).map(move |j| self.bits(j))
+    }
+
+    fn row(&self, i: usize) -> Val {
+        let w = self.row_len();
+        Val::List((i * w..(i + 1) * w).map(|j| self.val(j)).collect())
+    }
+}
+
+/// Every array of a trace by its name in the archive, sorted as compare_all_arrays walks them.
+fn arrays(t: &Trace) -> Vec<(String, ArrayView<'_>)> {
+    let (n, m, s, b) = (t.primitives, t.node_count(), t.clusters.len(), t.bvh.lo.len());
+    let v = |descr: &str, shape: Vec<usize>, elements| ArrayView { descr: descr.into(), shape, elements };
+    let mut out: Vec<(String, ArrayView<'_>)> = vec![
+        ("frame/exponent".into(), v("<i4", vec![1], Elements::I32(std::slice::from_ref(&t.exponent)))),
+        ("morton/frame_lo".into(), v("<f4", vec![3], Elements::F32(&t.frame_lo))),
+        ("morton/frame_hi".into(), v("<f4", vec![3], Elements::F32(&t.frame_hi))),
+        ("morton/frame_scale".into(), v("<f4", vec![3], Elements::F32(&t.frame_scale))),
+        ("morton/codes".into(), v("<u8", vec![t.codes.len()], Elements::U64(&t.codes))),
+        ("sort/order".into(), v("<i4", vec![t.order.len()], Elements::I32(&t.order))),
+        ("nodes/lo".into(), v("<f4", vec![m, 3], Elements::F32(t.node_lo.as_flattened()))),
+        ("nodes/hi".into(), v("<f4", vec![t.node_hi.len(), 3], Elements::F32(t.node_hi.as_flattened()))),
+        ("nodes/left".into(), v("<i4", vec![t.left.len()], Elements::I32(&t.left))),
+        ("nodes/right".into(), v("<i4", vec![t.right.len()], Elements::I32(&t.right))),
+        ("iterations/offsets".into(), v("<i8", vec![t.offsets.len()], Elements::Offsets(&t.offsets))),
+        ("iterations/clusters".into(), v("<i4", vec![s], Elements::I32(&t.clusters))),
+        ("iterations/nn".into(), v("<i4", vec![t.nn.len()], Elements::I32(&t.nn))),
+        ("iterations/distance".into(), v("<f4", vec![t.distance.len()], Elements::F32(&t.distance))),
+        ("iterations/new_node".into(), v("<i4", vec![t.new_node.len()], Elements::I32(&t.new_node))),
+        ("iterations/next_position".into(), v("<i4", vec![t.next_position.len()], Elements::I32(&t.next_position))),
+        ("bvh/lo".into(), v("<f4", vec![b, 3], Elements::F32(t.bvh.lo.as_flattened()))),
+        ("bvh/hi".into(), v("<f4", vec![t.bvh.hi.len(), 3], Elements::F32(t.bvh.hi.as_flattened()))),
+        ("bvh/left".into(), v("<i4", vec![t.bvh.left.len()], Elements::I32(&t.bvh.left))),
+        ("bvh/right".into(), v("<i4", vec![t.bvh.right.len()], Elements::I32(&t.bvh.right))),
+        ("bvh/first".into(), v("<i4", vec![t.bvh.first.len()], Elements::I32(&t.bvh.first))),
+        ("bvh/count".into(), v("<i4", vec![t.bvh.count.len()], Elements::I32(&t.bvh.count))),
+        ("bvh/prims".into(), v("<i4", vec![t.bvh.prims.len()], Elements::I32(&t.bvh.prims))),
+    ];
+    if let Some(c) = &t.collapse {
+        out.extend([
+            ("collapse/primitives".to_string(), v("<i4", vec![c.primitives.len()], Elements::I32(&c.primitives))),
+            ("collapse/area".into(), v("<f4", vec![c.area.len()], Elements::F32(&c.area))),
+            ("collapse/cost_leaf".into(), v("<f4", vec![c.cost_leaf.len()], Elements::F32(&c.cost_leaf))),
+            ("collapse/cost_interior".into(), v("<f4", vec![c.cost_interior.len()], Elements::F32(&c.cost_interior))),
+            ("collapse/cost".into(), v("<f4", vec![c.cost.len()], Elements::F32(&c.cost))),
+            ("collapse/collapsible".into(), v("|u1", vec![c.collapsible.len()], Elements::U8(&c.collapsible))),
+            ("collapse/state".into(), v("|u1", vec![c.state.len()], Elements::U8(&c.state))),
+            ("collapse/new_id".into(), v("<i4", vec![c.new_id.len()], Elements::I32(&c.new_id))),
+        ]);
+    }
+    if let Some(tri) = &t.triangles {
+        out.push(("scene/triangles".into(), v("<f4", vec![tri.len(), 3, 3], Elements::F32(tri.as_flattened().as_flattened()))));
+    }
+    for (name, raw) in &t.extra {
+        out.push((name.clone(), v(&raw.descr, raw.shape.clone(), Elements::Raw(raw))));
+    }
+    let _ = n;
+    out.sort_by(|x, y| x.0.cmp(&y.0));
+    out
+}
+
+/// The names of every array a trace holds, sorted.
+pub fn array_names(t: &Trace) -> Vec<String> {
+    arrays(t).into_iter().map(|(name, _)| name).collect()
+}
+
+/// Arrays only one trace may carry (the input kept for 3D views): compared when both have them.
+const OPTIONAL_ARRAYS: [&str; 1] = ["scene/triangles"];
+
+/// compare.py STEP_OF_GROUP: the step a whole-array difference is reported at.
+fn step_of_group(name: &str) -> &'static str {
+    match name.split('/').next().unwrap_or("") {
+        "frame" | "morton" => "morton",
+        "sort" => "sort",
+        "nodes" => "merge",
+        "iterations" => "iterations",
+        "collapse" => "collapse",
+        "bvh" => "bvh",
+        "scene" => "input",
+        _ => "arrays",
+    }
+}
+
+/// compare_all_arrays: every array whole (presence, dtype and row shape, then the first differing
+/// row), so what the walk does not visit is compared too.
 fn every_array(a: &Trace, b: &Trace) -> Option<Divergence> {
-    let mut names = array_names(a);
-    names.extend(array_names(b));
+    let (xa, xb) = (arrays(a), arrays(b));
+    let mut names: Vec<&String> = xa.iter().chain(xb.iter()).map(|(n, _)| n).collect();
     names.sort();
     names.dedup();
     for name in names {
-        let (xa, xb) = (a.extra.get(&name), b.extra.get(&name));
-        if let (Some(x), Some(y)) = (xa, xb) {
-            if x.descr != y.descr || x.shape != y.shape {
-                let kind = |r: &crate::npy::RawArray| Val::Text(format!("{}{:?}", r.descr, r.shape));
-                return Some(Divergence { step: "arrays".into(), field: name.clone(), index: None, iteration: None, a: kind(x), b: kind(y), what: "row".into() });
-            }
-        }
-        let (ra, rb) = (rows(a, &name), rows(b, &name));
-        let differs = match (&ra, &rb) {
-            (Some(x), Some(y)) => first_difference_bits(x, y),
-            _ => Some(0),
+        let step = step_of_group(name);
+        let (va, vb) = (xa.iter().find(|(n, _)| n == name).map(|x| &x.1), xb.iter().find(|(n, _)| n == name).map(|x| &x.1));
+        let (va, vb) = match (va, vb) {
+            (Some(x), Some(y)) => (x, y),
+            _ if OPTIONAL_ARRAYS.contains(&name.as_str()) => continue,
+            _ => return Some(Divergence { index: None, ..whole(step, &format!("{name} present"), None, Val::Bool(va.is_some()), Val::Bool(vb.is_some()), "array", name, None) }),
         };
-        if let Some(i) = differs {
-            let at = |t: &Trace, r: &Option<Vec<u128>>| match r {
-                None => Val::Text("<missing array>".into()),
-                Some(r) if i < r.len() => element(t, &name, i),
-                Some(_) => Val::Text("<missing>".into()),
-            };
-            return Some(Divergence { step: "arrays".into(), field: name.clone(), index: Some(i as i64), iteration: None, a: at(a, &ra), b: at(b, &rb), what: "row".into() });
+        if va.descr != vb.descr || va.shape.get(1..) != vb.shape.get(1..) {
+            let layout = |v: &ArrayView<'_>| Val::Text(format!("{}{:?}", v.descr, v.shape));
+            return Some(whole(step, &format!("{name} layout"), None, layout(va), layout(vb), "array", name, None));
+        }
+        let n = va.rows().min(vb.rows());
+        let i = (0..n).find(|&i| !va.row_bits(i).eq(vb.row_bits(i))).or((va.rows() != vb.rows()).then_some(n));
+        if let Some(i) = i {
+            let at = |v: &ArrayView<'_>| if i < v.rows() { v.row(i) } else { Val::Text("<missing>".into()) };
+            return Some(Divergence {
+                step: step.into(),
+                field: name.clone(),
+                index: Some(i as i64),
+                iteration: None,
+                a: at(va),
+                b: at(vb),
+                what: "entry".into(),
+                array: Some(name.clone()),
+                element: Some(i as i64),
+            });
         }
     }
     None
 }
 
-fn first_difference_bits(a: &[u128], b: &[u128]) -> Option<usize> {
-    let n = a.len().min(b.len());
-    (0..n).find(|&i| a[i] != b[i]).or((a.len() != b.len()).then_some(n))
-}
-
-/// Row i of array `name` as Python prints it (an element, or a row of three for boxes).
-fn element(t: &Trace, name: &str, i: usize) -> Val {
-    let c = t.collapse.as_ref();
-    let get = |v: Option<Val>| v.unwrap_or(Val::Text("<missing>".into()));
-    get(match name {
-        "frame/exponent" => Some(Val::Int(t.exponent as i64)),
-        "morton/frame_lo" => t.frame_lo.get(i).map(|v| v.val()),
-        "morton/frame_hi" => t.frame_hi.get(i).map(|v| v.val()),
-        "morton/frame_scale" => t.frame_scale.get(i).map(|v| v.val()),
-        "morton/codes" => t.codes.get(i).map(|v| v.val()),
-        "sort/order" => t.order.get(i).map(|v| v.val()),
-        "nodes/lo" => t.node_lo.get(i).map(|v| v.val()),
-        "nodes/hi" => t.node_hi.get(i).map(|v| v.val()),
-        "nodes/left" => t.left.get(i).map(|v| v.val()),
-        "nodes/right" => t.right.get(i).map(|v| v.val()),
-        "iterations/offsets" => t.offsets.get(i).map(|v| v.val()),
-        "iterations/clusters" => t.clusters.get(i).map(|v| v.val()),
-        "iterations/nn" => t.nn.get(i).map(|v| v.val()),
-        "iterations/distance" => t.distance.get(i).map(|v| v.val()),
-        "iterations/new_node" => t.new_node.get(i).map(|v| v.val()),
-        "iterations/next_position" => t.next_position.get(i).map(|v| v.val()),
-        "bvh/lo" => t.bvh.lo.get(i).map(|v| v.val()),
-        "bvh/hi" => t.bvh.hi.get(i).map(|v| v.val()),
-        "bvh/left" => t.bvh.left.get(i).map(|v| v.val()),
-        "bvh/right" => t.bvh.right.get(i).map(|v| v.val()),
-        "bvh/first" => t.bvh.first.get(i).map(|v| v.val()),
-        "bvh/count" => t.bvh.count.get(i).map(|v| v.val()),
-        "bvh/prims" => t.bvh.prims.get(i).map(|v| v.val()),
-        "collapse/primitives" => c.and_then(|c| c.primitives.get(i)).map(|v| v.val()),
-        "collapse/area" => c.and_then(|c| c.area.get(i)).map(|v| v.val()),
-        "collapse/cost_leaf" => c.and_then(|c| c.cost_leaf.get(i)).map(|v| v.val()),
-        "collapse/cost_interior" => c.and_then(|c| c.cost_interior.get(i)).map(|v| v.val()),
-        "collapse/cost" => c.and_then(|c| c.cost.get(i)).map(|v| v.val()),
-        "collapse/collapsible" => c.and_then(|c| c.collapsible.get(i)).map(|v| v.val()),
-        "collapse/state" => c.and_then(|c| c.state.get(i)).map(|v| v.val()),
-        "collapse/new_id" => c.and_then(|c| c.new_id.get(i)).map(|v| v.val()),
-        "scene/triangles" => t.triangles.as_ref().and_then(|tr| tr.get(i / 3)).map(|tri| tri[i % 3].val()),
-        _ => t.extra.get(name).and_then(|raw| raw_element(raw, i)),
-    })
+/// compare_meta: every meta entry but the writer's name and the array listing.
+fn every_meta(a: &Trace, b: &Trace) -> Option<Divergence> {
+    let keys = |t: &Trace| t.meta.as_object().map(|o| o.keys().cloned().collect::<Vec<_>>()).unwrap_or_default();
+    let mut all = keys(a);
+    all.extend(keys(b));
+    all.sort();
+    all.dedup();
+    for key in all {
+        if ["execution", "created_by", "arrays"].contains(&key.as_str()) {
+            continue;
+        }
+        let get = |t: &Trace| t.meta.get(&key).cloned().map_or(Val::Text("<missing>".into()), Val::Json);
+        let (va, vb) = (a.meta.get(&key), b.meta.get(&key));
+        if va != vb {
+            return Some(whole("meta", &key, None, get(a), get(b), "entry", &format!("meta/{key}"), None));
+        }
+    }
+    None
 }
 
 /// Element i of an array the debugger does not draw, decoded by its dtype.
-fn raw_element(raw: &crate::npy::RawArray, i: usize) -> Option<Val> {
+fn raw_element(raw: &RawArray, i: usize) -> Option<Val> {
     let item = crate::npy::item_size(&raw.descr)?;
     let b = raw.data.get(i * item..(i + 1) * item)?;
     let mut w = [0u8; 8];
     w[..item].copy_from_slice(b);
-    let (kind, signed) = (raw.descr.as_bytes().get(1).copied(), i64::from_le_bytes(w) << (64 - 8 * item) >> (64 - 8 * item));
-    Some(match (kind, item) {
+    let signed = i64::from_le_bytes(w) << (64 - 8 * item) >> (64 - 8 * item);
+    Some(match (raw.descr.as_bytes().get(1).copied(), item) {
         (Some(b'f'), 4) => Val::Float(f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64),
         (Some(b'f'), 8) => Val::Float(f64::from_le_bytes(w)),
         (Some(b'i'), _) => Val::Int(signed),
@@ -537,7 +635,7 @@ mod tests {
         assert_eq!(first_difference(&[1, 2], &[1, 2, 3]), Some(2));
         // -0.0 and 0.0 differ bit for bit, as in the reference.
         assert_eq!(first_difference(&[0.0f32], &[-0.0f32]), Some(0));
-        let d = check("search", "nn", &[1, 2], &[1, 2, 3], "cluster", Some(4), None).unwrap();
-        assert_eq!(d.to_string(), "first divergence at iteration 4, step search, cluster 2: nn is '<missing>' in A, 3 in B");
+        let d = check("search", "nn", &[1, 2], &[1, 2, 3], "cluster", Some(4), None, "iterations/nn", Rows::From(10)).unwrap();
+        assert_eq!(d.to_string(), "first divergence at iteration 4, step search, cluster 2: nn is '<missing>' in A, 3 in B (iterations/nn[12])");
     }
 }

@@ -86,7 +86,8 @@ enum Body {
 fn zip_of(parts: Vec<(String, Body, zip::CompressionMethod)>) -> Vec<u8> {
     let mut w = zip::ZipWriter::new(Cursor::new(Vec::new()));
     for (name, body, method) in parts {
-        w.start_file(name, SimpleFileOptions::default().compression_method(method).compression_level(Some(1))).unwrap();
+        let level = (method == Deflated).then_some(1);
+        w.start_file(name, SimpleFileOptions::default().compression_method(method).compression_level(level)).unwrap();
         match body {
             Body::Bytes(b) => w.write_all(&b).unwrap(),
             Body::Padded(head, byte, n) => {
@@ -149,11 +150,16 @@ fn lie_about_size(zip: &mut [u8], name: &str, size: u32) {
 }
 
 fn expect(case: &str, bytes: &[u8], message: &str) {
+    expect_one_of(case, bytes, &[message]);
+}
+
+/// Refused with one of `messages` (where the zip reader's own check may fire before ours).
+fn expect_one_of(case: &str, bytes: &[u8], messages: &[&str]) {
     let started = Instant::now();
     let (e, peak) = refuse(bytes);
     let seconds = started.elapsed().as_secs_f64();
     assert!(e.starts_with("hostile.trace: "), "{case}: {e}");
-    assert!(e.contains(message), "{case}: {e}\n  expected: {message}");
+    assert!(messages.iter().any(|m| e.contains(m)), "{case}: {e}\n  expected one of: {messages:?}");
     assert!(!e.contains('\n'), "{case}: one line: {e}");
     assert!(peak < PEAK_BOUND, "{case}: refusing it allocated {peak} bytes");
     assert!(seconds < 5.0, "{case}: took {seconds:.1} s");
@@ -169,10 +175,12 @@ fn hostile_archives_are_refused_within_bounded_memory() {
     expect("meta.json bomb", &bomb, &format!("meta.json size {} ", meta.len() + BOMB));
     expect("meta.json bomb", &bomb, "exceeds the limit of 1048576 bytes (set $PLOC_MAX_META_BYTES to allow more)");
 
-    // The same bomb with its headers claiming 1000 bytes: inflation stops one byte past the limit.
+    // The same bomb with its headers claiming 1000 bytes: the zip reader stops at the declared size
+    // (and our reader one byte past the limit, whichever comes first).
     let mut liar = bomb.clone();
     lie_about_size(&mut liar, "meta.json", 1000);
-    expect("meta.json bomb, lying size", &liar, "member meta.json inflates past the limit of 1048576 bytes (set $PLOC_MAX_META_BYTES");
+    let lying = ["meta.json: File is larger than its declared uncompressed size", "member meta.json inflates past the limit of 1048576 bytes"];
+    expect_one_of("meta.json bomb, lying size", &liar, &lying);
 
     // An array member of 100 MB where meta.json declares 40 int32: refused before inflating.
     let header = npy_header("<i4", "(40,)", 0);
@@ -182,7 +190,7 @@ fn hostile_archives_are_refused_within_bounded_memory() {
     // The same with an honest-looking size: the reader stops after the declared 160 data bytes.
     let mut liar = big.clone();
     lie_about_size(&mut liar, "sort/order.npy", (header.len() + 160) as u32);
-    expect("array bomb, lying size", &liar, "sort/order.npy: longer than its header declares");
+    expect_one_of("array bomb, lying size", &liar, &["sort/order.npy: File is larger than its declared uncompressed size", "sort/order.npy: longer than its header declares"]);
 
     // Arrays whose meta.json and .npy header both claim 1e11 rows: nothing is allocated for them.
     let rows = edited(|p| {

@@ -91,10 +91,11 @@ fn foreign_or_inconsistent_archives() {
 
     rewrite_meta(&src, &p, |m| m["arrays"]["sort/order"][1] = serde_json::json!([3]));
     let e = error_of(&p);
-    assert!(e.contains("member sort/order.npy claims 288 bytes for <i4[3] (12 data bytes)"), "{e}");
-    rewrite_meta(&src, &p, |m| m["arrays"]["sort/order"][1] = serde_json::json!([41]));
+    assert!(e.contains("member sort/order.npy: the .npy header says <i4[40], meta.json says <i4[3]"), "{e}");
+    // A member too short for what meta.json declares is refused before it is inflated.
+    rewrite_meta(&src, &p, |m| m["arrays"]["sort/order"][1] = serde_json::json!([4000]));
     let e = error_of(&p);
-    assert!(e.contains("member sort/order.npy: the .npy header says <i4[40], meta.json says <i4[41]"), "{e}");
+    assert!(e.contains("member sort/order.npy claims 288 bytes for <i4[4000] (16000 data bytes)"), "{e}");
 
     rewrite(&src, &p, |name, _| (name == "meta.json").then(|| b"{not json".to_vec()));
     assert!(error_of(&p).contains("meta.json"));

@@ -69,12 +69,12 @@ fn stepping_by_step_and_iteration() {
     assert_eq!(h.state().session.step, 1);
     h.get_by_label("sort");
     click(&mut h, "Iteration ▶▶");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 0));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 0));
     h.get_by_label("iteration 0 · nearest_neighbours");
     click(&mut h, "Iteration ▶▶");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 1));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 1));
     click(&mut h, "◀ Step");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::Compaction, 0));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::Compaction, 0));
     click(&mut h, "◀◀ Iteration");
     assert_eq!(h.state().session.step, 1, "back before iteration 0 is the sort");
     h.key_press(egui::Key::ArrowRight);
@@ -82,7 +82,7 @@ fn stepping_by_step_and_iteration() {
     assert_eq!(h.state().session.step, 2);
     h.key_press_modifiers(Modifiers::SHIFT, egui::Key::ArrowRight);
     h.run();
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 1));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 1));
     click(&mut h, "Last ⏭");
     assert_eq!(h.state().session.current().unwrap().phase, Phase::Collapse);
     h.get_by_label("collapse");
@@ -95,18 +95,18 @@ fn jump_to_a_step_or_iteration() {
     let mut h = harness(open("teaching.trace"));
     type_into(&mut h, "Go to", "mutual_merges:3");
     click(&mut h, "Go");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::MutualMerges, 3));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::MutualMerges, 3));
     h.get_by_label("iteration 3 · mutual_merges");
     type_into(&mut h, "Go to", "5");
     click(&mut h, "Go");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 5));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 5));
     type_into(&mut h, "Go to", "merge:1");
     click(&mut h, "Go");
     h.get_by_label_contains("unknown step");
     type_into(&mut h, "Go to", "nearest_neighbours:999");
     click(&mut h, "Go");
     h.get_by_label_contains("is not in this trace");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 5));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 5));
 }
 
 #[test]
@@ -133,7 +133,7 @@ fn breakpoints_stop_playback_and_continue() {
     click(&mut h, "Add iteration breakpoint");
     h.get_by_label("iteration 3 ✖");
     click(&mut h, "Continue ⏩");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 3));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 3));
     h.get_by_label_contains("breakpoint: iteration 3");
 
     // A node breakpoint: the merge that creates the node, the search that pairs it, its merge.
@@ -147,10 +147,10 @@ fn breakpoints_stop_playback_and_continue() {
     type_into(&mut h, "stop when node", &node.to_string());
     click(&mut h, "Add node breakpoint");
     click(&mut h, "Continue ⏩");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::MutualMerges, created));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::MutualMerges, created));
     h.get_by_label_contains(&format!("node {node} is touched at iteration {created} · mutual_merges"));
     click(&mut h, "Continue ⏩");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, merged));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, merged));
 
     // Playback stops at a breakpoint too.
     h.state_mut().session.breakpoints.nodes.clear();
@@ -166,7 +166,7 @@ fn breakpoints_stop_playback_and_continue() {
         }
     }
     assert!(!h.state().session.playback.playing);
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 2));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 2));
 
     // "stop at the collapse".
     h.state_mut().session.breakpoints.iterations.clear();
@@ -198,7 +198,7 @@ fn selecting_shows_the_history_and_links_the_views() {
     h.run();
     h.get_by_label_contains("iteration 0 · nearest_neighbours: slot").click();
     h.run();
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 0));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 0));
     // A parent link selects the parent.
     let parent = h.state().session.a.as_ref().unwrap().lineage.parent[60];
     click(&mut h, &format!("node {parent}"));
@@ -252,7 +252,7 @@ fn diff_jumps_to_the_first_divergence_and_shows_both_sides() {
     let message = "first divergence at iteration 2, step search, cluster 6: nn is";
     assert!(h.query_all_by_label_contains(message).count() >= 1);
     click(&mut h, "Jump to first divergence");
-    assert_eq!(h.state().session.step, at(h.state(), Phase::NearestNeighbours, 2));
+    assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 2));
     let want = h.state().session.a.as_ref().unwrap().trace.iteration(2).clusters[slot] as usize;
     assert_eq!(h.state().session.selection, Some(want), "the diverging cluster is selected");
     h.get_by_label_contains("at the first divergence: ");

@@ -1,11 +1,11 @@
 // The C++ API: PLOC without Python. Link `ploc_native` (any CPU, Thrust on OpenMP) or `ploc_cuda`
 // (an NVIDIA GPU); both implement these functions from the same source and return the same
-// trees, bit for bit, as the Python reference (reference/sequential.py).
+// trees, bit for bit, as the Python reference (reference/spec/sequential.py).
 //
 //     std::vector<float> boxes = ...;              // N boxes: lo.xyz, hi.xyz, float32
 //     ploc::Bvh bvh = ploc::build(boxes.data(), boxes.size() / 6, ploc::Config{});
 //
-// Input must be finite with lo <= hi and no -0.0 (reference/scenes/validate.py); `build` checks
+// Input must be finite with lo <= hi and no -0.0 (reference/spec/scene.py); `build` checks
 // it and throws std::invalid_argument naming the first bad primitive.
 #pragma once
 

@@ -1,4 +1,4 @@
-// What a build returns: the canonical BVH of reference/bvh.py, the binary tree it came from, and
+// What a build returns: the canonical BVH of reference/spec/bvh.py, the binary tree it came from, and
 // (in debug mode) the trace of docs/trace-format.md, array for array.
 #pragma once
 

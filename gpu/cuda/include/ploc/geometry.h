@@ -1,4 +1,4 @@
-// Float32 geometry, mirrored operation for operation from reference/geometry.py.
+// Float32 geometry, mirrored operation for operation from reference/spec/geometry.py.
 //
 // Every formula has exactly one evaluation order, the reference's. Both backends are compiled
 // without contraction into FMA (-ffp-contract=off here, -fmad=false in nvcc) and without fast

@@ -1,4 +1,4 @@
-// Morton codes, mirrored from reference/morton.py: per-axis quantisation inside the centroid
+// Morton codes, mirrored from reference/spec/morton.py: per-axis quantisation inside the centroid
 // bounds, then the bits interleaved x-first (code bit 3b+2 = bit b of qx, 3b+1 of qy, 3b of qz).
 //
 // Two opt-in layouts (Config), both exactly as morton.py lays them out:

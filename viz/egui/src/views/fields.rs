@@ -10,7 +10,7 @@ use crate::views::memory;
 
 /// Caption, field, button; returns the submitted text.
 pub fn submit(ui: &mut Ui, caption: &str, hint: &str, width: f32, button: &str, hover: Option<&str>) -> Option<String> {
-    let id = Id::new(("ploc-field", caption));
+    let id = Id::unique(("ploc-field", caption));
     let mut text: String = memory::take(ui, id);
     let label = ui.label(caption);
     let field = ui.add(TextEdit::singleline(&mut text).id(id.with("edit")).hint_text(hint).desired_width(width)).labelled_by(label.id);

@@ -51,7 +51,7 @@ impl Default for SceneState {
 }
 
 fn state_id() -> egui::Id {
-    egui::Id::new("ploc-scene")
+    egui::Id::unique("ploc-scene")
 }
 
 /// Where the scene of `side` projected the world in the last frame drawn with `ctx`.

@@ -40,7 +40,7 @@ impl Default for StripState {
 }
 
 fn state_id(side: Side) -> egui::Id {
-    egui::Id::new(("ploc-strip", side))
+    egui::Id::unique(("ploc-strip", side))
 }
 
 /// Where slot j of the top row of `side`'s strip was drawn in the last frame drawn with `ctx`.

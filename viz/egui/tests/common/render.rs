@@ -22,7 +22,10 @@ pub struct Textures(Rc<RefCell<HashMap<TextureId, (egui::ColorImage, egui::Textu
 impl TestRenderer for Textures {
     fn handle_delta(&mut self, delta: &mut TexturesDelta) {
         let mut map = self.0.borrow_mut();
-        for (id, d) in delta.set.drain(..) {
+        let mut set: Vec<_> = delta.set.drain().flat_map(|(id, deltas)| deltas.into_iter().map(move |d| (id, d))).collect();
+        // Whole images first, then the patches on them.
+        set.sort_by_key(|(_, d)| d.pos.is_some());
+        for (id, d) in set {
             let egui::ImageData::Color(image) = &d.image;
             match d.pos {
                 None => {
@@ -42,7 +45,7 @@ impl TestRenderer for Textures {
                 }
             }
         }
-        for id in delta.free.drain(..) {
+        for id in delta.free.drain() {
             map.remove(&id);
         }
     }

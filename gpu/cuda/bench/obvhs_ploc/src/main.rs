@@ -2,6 +2,7 @@
 //! (N, 3, 3) triangles or (N, 2, 3) boxes, for gpu/cuda/bench/cpu_bench.py.
 //!
 //!     obvhs_ploc SCENE.npy REPEATS     prints one line per timed build: "ms <milliseconds>"
+//!                                      (the first build, not among them, goes to stderr as "cold <ms>")
 //!
 //! Only `build_with_bvh` is timed: the boxes are made once before (our native build is timed
 //! from boxes too), and the builder and tree are reused between builds as obvhs recommends.
@@ -59,6 +60,10 @@ fn main() {
         let ms = start.elapsed().as_secs_f64() * 1e3;
         if k > 0 {
             println!("ms {ms:.4}"); // the first build warms the allocations up and is not reported
+        } else {
+            // The first build of a fresh process (thread pool and memory cold), for the cold
+            // comparison of gpu/cuda/bench/native_profile.py; on stderr so stdout stays "ms" lines.
+            eprintln!("cold {ms:.4}");
         }
     }
     eprintln!("obvhs 0.4 PLOC: {n} primitives, {} nodes, threads {}", bvh.nodes.len(), rayon_threads());

@@ -1,7 +1,7 @@
-// Closest-hit ray traversal of the canonical BVH (reference/bvh.py layout), one ray per thread:
+// Closest-hit ray traversal of the canonical BVH (reference/spec/bvh.py layout), one ray per thread:
 // an OpenMP thread on the native backend, a CUDA thread on the GPU, the same functor for both.
 //
-// The ordered stack traversal of reference/metrics/traversal.py (Aila and Laine 2009), step for
+// The ordered stack traversal of reference/tools/metrics/traversal.py (Aila and Laine 2009), step for
 // step, so the counts agree with it exactly: a node is *visited* when it is popped while its
 // entry distance is still <= the closest hit so far (the root included); an interior visit tests
 // both children's boxes and pushes those hit, the farther first, so the nearer pops next; a leaf

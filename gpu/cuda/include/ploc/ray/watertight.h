@@ -1,6 +1,6 @@
 // Watertight ray/triangle intersection (Woop, Benthin and Wald, "Watertight Ray/Triangle
 // Intersection", JCGT 2(1), 2013) and the padded slab test, mirrored operation for operation
-// from reference/metrics/triangle.py and traversal.py, so both traversals report the same hits
+// from reference/tools/metrics/triangle.py and traversal.py, so both traversals report the same hits
 // and the same counts.
 //
 // The ray is sheared onto the +z axis (kz: the largest |direction| component, the first on
