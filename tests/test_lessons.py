@@ -87,7 +87,7 @@ def test_lesson_page_includes_what_exists(lesson):
 ANSWERS = {"merges_at": ("merges_at",), "nearest_neighbour": ("nearest_neighbour", "nearest_neighbours"),
            "compaction": ("compaction", "code.py:one_iteration", "build_sequential", "build_vectorized"),
            "collapse_decision": ("collapse_decision", "_decide"), "pack_key": ("pack_key", "code.py:keys"),
-           "tie_key": ("tie_key",)}
+           "tie_key": ("tie_key", "forward_code", "neighbour_of")}
 
 
 def shown_code(text: str):
@@ -108,8 +108,8 @@ def test_no_page_shows_an_exercises_answer_before_the_exercise(lesson):
             assert where > exercise and folded, f"{lesson.page.name} shows {what} " + (
                 "before its exercise" if where < exercise else "after the exercise but not folded")
     for earlier in LESSONS[:lesson.number - 1]:
-        for _, what, _ in shown_code(earlier.page.read_text()):
-            assert what not in answers, f"{earlier.page.name} shows {what}, lesson {lesson.number}'s exercise"
+        for _, what, folded in shown_code(earlier.page.read_text()):
+            assert folded or what not in answers, f"{earlier.page.name} shows {what}, lesson {lesson.number}'s exercise"
     template = lesson.template.read_text()
     assert '"""' in template and "ploc lesson check" in template
 

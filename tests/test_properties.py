@@ -97,8 +97,11 @@ def boundary(primitives):
 
 
 # A planted-bug run (tests/mutation) needs the kill, not the smallest failing example: no shrinking.
-PHASES = tuple(p for p in Phase if p != Phase.shrink) if os.environ.get("PLOC_MUTANT") else tuple(Phase)
+# And it needs the same examples every time, so that its table of kills can be repeated.
+MUTATION_RUN = bool(os.environ.get("PLOC_MUTANT"))
+PHASES = tuple(p for p in Phase if p != Phase.shrink) if MUTATION_RUN else tuple(Phase)
 PROPERTY_SETTINGS = settings(max_examples=EXAMPLES, deadline=None, database=None, phases=PHASES,
+                             derandomize=MUTATION_RUN,
                              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 

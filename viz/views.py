@@ -104,6 +104,8 @@ def figure_size(count: int, views=None) -> tuple[float, float]:
     wide = [v for v in views if v in WIDE]
     width = max(4.6 * max(len(top), 1) + 0.2, 9.0 if wide else 7.0)
     height = (TOP_HEIGHT + 0.6 if top else 0.6) + sum(WIDE[v] for v in wide)
+    if "step" in views and top != ["step"]:  # room for the steps whose view is wide (codes, compaction, collapse)
+        height += 1.0
     return width, height
 
 

@@ -102,7 +102,9 @@ def lesson_figures(files, config) -> None:
             continue
         for path in code.figures(folder):
             uri = f"generated/lessons/{path.name}"
-            files.remove(files.get_file_from_path(uri)) if files.get_file_from_path(uri) else None
+            stale = files.get_file_from_path(uri)  # one left in docs/generated/ by an earlier build
+            if stale is not None:
+                files.remove(stale)
             files.append(File.generated(config, uri, abs_src_path=str(path)))
 
 

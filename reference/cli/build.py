@@ -14,8 +14,8 @@ from ploc.reference.spec.bvh import save_bvh
 from ploc.reference.tools.refit import DEFAULT_THRESHOLD, DEFORMATIONS
 from ploc.reference.tools.scenes import load_scene
 from ploc.reference.spec.validate import validate
-from ploc.reference.cli.common import (add_build_options, auto_from, check_outputs, check_paper_ties, check_scene_arg,
-                                      cluster_progress, config_from, emit_json)
+from ploc.reference.cli.common import (add_build_options, auto_from, check_outputs, check_paper_ties,
+                                      check_paper_ties_spec, check_scene_arg, cluster_progress, config_from, emit_json)
 
 
 def register(sub) -> None:
@@ -116,6 +116,7 @@ def run_build(args) -> int:
     if args.explain and args.json:
         raise ConfigError("--explain prints the plan as text; with --json the plan is the report's 'plan' entry")
     check_outputs((args.out, "--out"), (args.trace, "--trace"), inputs=[args.scene])
+    check_paper_ties_spec(args.scene, args)
     scene = load_scene(args.scene)
     report, result = build_report(scene, args, args.trace)
     if args.out:
@@ -194,6 +195,7 @@ def load_scene_array(primitives, name):
 def run_trace(args) -> int:
     check_scene_arg(args.scene)
     check_outputs((args.output, "--output"), inputs=[args.scene])
+    check_paper_ties_spec(args.scene, args)
     scene = load_scene(args.scene)
     report, _ = build_report(scene, args, args.output)
     if args.json:

@@ -81,12 +81,48 @@ def check_paper_ties(scene, config) -> None:
     limit = MAX_PAPER_TIES.value
     if len(scene) <= limit:
         return
-    rows = np.ascontiguousarray(scene.boxes.reshape(len(scene), 6)).view(np.dtype((np.void, 24))).ravel()
-    largest = int(np.unique(rows, return_counts=True)[1].max())
+    largest = largest_group_of_identical(scene.boxes)
     if largest > limit:
         raise ConfigError(f"{scene.name}: --ties paper on {largest} identical primitives takes {largest - 1} "
                           f"iterations (quadratic time and trace); the limit is {limit} (set "
                           f"${MAX_PAPER_TIES.name} to allow more, or use --ties robust)")
+
+
+def largest_group_of_identical(boxes) -> int:
+    """Size of the largest set of bit-identical boxes: a 64-bit hash per box sorted (a few seconds
+    for 10 million), the winning group then checked exactly (a collision falls back to sorting rows)."""
+    import numpy as np
+
+    words = np.ascontiguousarray(boxes).reshape(len(boxes), 6).view(np.uint32).astype(np.uint64)
+    with np.errstate(over="ignore"):
+        h = np.zeros(len(boxes), np.uint64)
+        for k in range(6):
+            h = (h ^ words[:, k]) * np.uint64(0x100000001B3)  # FNV-1a over the six words
+    keys, first, counts = np.unique(h, return_index=True, return_counts=True)
+    top = int(np.argmax(counts))
+    members = words[h == keys[top]]
+    if np.all(members == words[first[top]]):
+        return int(counts[top])
+    rows = words.view(np.dtype((np.void, 48))).ravel()
+    return int(np.unique(rows, return_counts=True)[1].max())
+
+
+def check_paper_ties_spec(spec: str, args) -> None:
+    """The same limit from a built-in scene's parameters, before the scene is generated."""
+    from ploc.reference.tools.scenes.builtin import identical_primitives
+
+    if getattr(args, "ties", None) != "paper":
+        return
+    count = identical_primitives(spec)
+    if count is not None:
+        from ploc.reference.spec.archive import MAX_PAPER_TIES
+        from ploc.reference.spec.errors import ConfigError
+
+        limit = MAX_PAPER_TIES.value
+        if count > limit:
+            raise ConfigError(f"{spec}: --ties paper on {count} identical primitives takes {count - 1} "
+                              f"iterations (quadratic time and trace); the limit is {limit} (set "
+                              f"${MAX_PAPER_TIES.name} to allow more, or use --ties robust)")
 
 
 def config_from(args) -> Config:

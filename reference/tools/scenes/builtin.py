@@ -241,6 +241,15 @@ def make_builtin(spec: str) -> np.ndarray:
     return builtin.make(**params)
 
 
+def identical_primitives(spec: str) -> int | None:
+    """How many identical primitives `builtin:copies:n=N` holds (None for other specs): the count
+    `--ties paper` is limited by, known before the scene is generated."""
+    if not is_builtin_spec(spec) or spec[len(PREFIX):].partition(":")[0] != "copies":
+        return None
+    params = _parse_params(spec, "copies", BUILTINS["copies"].params, spec[len(PREFIX):].partition(":")[2])
+    return params.get("n", BUILTINS["copies"].params["n"].default)
+
+
 # The primitive count of each scene whose size is a parameter (ground + 12 triangles per building).
 PRIMITIVE_COUNTS = {"city": lambda n, seed: 8 + 12 * n * n, "random": lambda n, seed: n, "copies": lambda n: n}
 

@@ -4,12 +4,13 @@
 //! (config, primitive count), the normalised frame and Morton codes, the sort, the leaf boxes,
 //! then per iteration the cluster array, the search (nn, distance), the merges (new_node, then the
 //! new nodes' children and boxes) and the compaction, then the iteration count, the collapse and
-//! the final BVH. Then every array of the trace is compared whole, by its name in the archive, so
-//! what the walk does not look at (the children of leaves, the boxes of nodes no merge names, the
-//! iteration offsets, the scene's triangles, arrays a newer writer added) is never reported
-//! "identical" when it differs: step `arrays`, the field the array's name, the index its first
-//! differing row. Floats compare bit for bit. The message is the one `ploc compare` prints (Python
-//! reprs included), which the Python tests check on tampered traces.
+//! the final BVH. Then, as compare.py does, every array of the two traces is compared whole by its
+//! name in the archive (presence, dtype and row shape, then the first differing row), so what the
+//! walk does not visit (the children of leaves, the offsets, the scene's triangles, an array a newer
+//! writer added) is never reported "identical" when it differs; then every meta entry but the
+//! writer's name. Each divergence names the trace array and row it was found in. Floats compare bit
+//! for bit. The message is the one `ploc compare` prints (Python reprs included), which the Python
+//! tests check on tampered traces.
 
 use serde_json::Value;
 
