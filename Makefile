@@ -45,11 +45,13 @@ system-packages:
 		echo "      sudo apt-get install" $$missing; \
 	fi
 
+# Editable, without the package build's CMake step (SKBUILD_WHEEL_CMAKE=false): the native and CUDA
+# modules come from gpu/cuda/build.mk's own build folder, so nothing is compiled twice.
 $(STAMP): pyproject.toml .ci/apt-packages.txt
 	@$(MAKE) --no-print-directory system-packages
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@echo "installing Python packages into $(VENV) (log: .pip-install.log)"
-	@{ $(BIN)/python -m pip install -q --upgrade pip && $(BIN)/python -m pip install -q -e ".[all]"; } \
+	@{ $(BIN)/python -m pip install -q --upgrade pip && SKBUILD_WHEEL_CMAKE=false $(BIN)/python -m pip install -q -e ".[all]"; } \
 		> .pip-install.log 2>&1 || { cat .pip-install.log; exit 1; }
 	touch $@
 

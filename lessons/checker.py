@@ -464,8 +464,12 @@ def check_isolated(number: int, path: str | Path, save_trace=None, figure=None, 
         if figure is not None:
             cmd += ["--figure", str(figure) if figure is not False else "none"]
         try:
-            done = subprocess.run(cmd, timeout=deadline, stdin=subprocess.DEVNULL, env=dict(os.environ, MPLBACKEND="Agg"))
+            # What the learner's code prints goes to stderr, so `--json` stays one clean object.
+            done = subprocess.run(cmd, timeout=deadline, stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                                  env=dict(os.environ, MPLBACKEND="Agg"))
             code = done.returncode
+            if done.stdout or done.stderr:
+                sys.stderr.write(done.stdout + done.stderr)
         except subprocess.TimeoutExpired:
             code = None
         if out.is_file():

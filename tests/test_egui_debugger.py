@@ -97,6 +97,12 @@ def _slot(arrays, k, i):
     return int(arrays["iterations/offsets"][k]) + i
 
 
+def _swap_children(a, node):
+    """Swap a node's children: still a valid tree, another run."""
+    left, right = a["nodes/left"], a["nodes/right"]
+    left[node], right[node] = int(right[node]), int(left[node])
+
+
 def _flip_ulp(a, i):
     a.view(np.uint32)[i] += 1
 
@@ -111,7 +117,7 @@ CASES = {
     "nn": lambda a: a["iterations/nn"].__setitem__(_slot(a, 3, 4), 0),
     "distance": lambda a: _flip_ulp(a["iterations/distance"], _slot(a, 1, 6)),
     "new node box": lambda a: a["nodes/hi"].__setitem__((_first_new_node(a, 2), 0), a["nodes/hi"][_first_new_node(a, 2), 0] + 1),
-    "new node child": lambda a: a["nodes/left"].__setitem__(_first_new_node(a, 1), 5),
+    "new node child": lambda a: _swap_children(a, _first_new_node(a, 1)),
     "compaction": lambda a: a["iterations/next_position"].__setitem__(_slot(a, 4, 1), -1),
     "collapse cost": lambda a: a["collapse/cost"].__setitem__(9, a["collapse/cost"][9] * 2),
     "collapse infinity": lambda a: a["collapse/cost_interior"].__setitem__(3, np.float32(np.inf)),

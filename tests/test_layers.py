@@ -8,10 +8,15 @@ module importing a tool, or a visualizer reaching into the scene loaders, fails 
 
 from __future__ import annotations
 
+import os
+import re
 import subprocess
 import sys
 import tomllib
+import zipfile
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 TOP_LEVEL = {"ploc.reference": "reference", "ploc.gpu": "gpu", "ploc.viz": "viz", "ploc.lessons": "lessons"}
@@ -25,20 +30,43 @@ def test_import_contracts_are_kept():
     assert "0 broken" in result.stdout, result.stdout[-2000:]
 
 
-def test_every_python_package_is_installed_under_ploc():
-    """pyproject's explicit package list (setuptools maps each folder under `ploc`) names every folder
-    with an __init__.py, so no subpackage is silently missing from a wheel."""
-    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-    assert config["package-dir"] == TOP_LEVEL
-    found = set()
-    for package, folder in TOP_LEVEL.items():
-        for init in (ROOT / folder).rglob("__init__.py"):
-            parts = init.parent.relative_to(ROOT / folder).parts
-            if "egui" in parts or "target" in parts:
-                continue
-            found.add(".".join((package, *parts)))
-    assert set(config["packages"]) == found
-    assert all(p.startswith("ploc.") for p in config["packages"])
+def test_the_wheel_maps_every_folder_under_ploc():
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["scikit-build"]
+    assert config["wheel"]["packages"] == {name.replace(".", "/"): folder for name, folder in TOP_LEVEL.items()}
+
+
+@pytest.mark.slow
+def test_a_built_wheel_installs_only_ploc_with_the_native_module(tmp_path):
+    """`pip wheel .` runs the real package build (scikit-build-core, CMake): the wheel holds `ploc`
+    and its metadata at the top and nothing else, the compiled native backend beside native.py, the
+    shaders and the lessons; and installed into a fresh folder it builds a tree natively."""
+    out = subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "--no-build-isolation",
+                          "-w", str(tmp_path), "-q"], capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    (wheel,) = tmp_path.glob("ploc_lab-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    dist_info = next(n.split("/")[0] for n in names if n.split("/")[0].endswith(".dist-info"))
+    assert {n.split("/")[0] for n in names} == {"ploc", dist_info}
+    assert any(re.fullmatch(r"ploc/gpu/cuda/_ploc_native\..*\.so", n) for n in names), "no native module"
+    assert "ploc/gpu/gl/shaders/nearest_neighbours.comp" in names
+    assert "ploc/lessons/02_agglomerative_clustering/lesson.md" in names
+    assert not any("/egui/" in n or "__pycache__" in n for n in names)
+    site = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(site)
+    # -S: no site processing, so the project's own editable install (a .pth finder) stays out of
+    # the way; the wheel's folder comes first, then the venv's packages for numpy and friends.
+    code = ("import ploc.gpu.cuda.native as n, ploc.reference as r; assert n.__file__.startswith(%r), n.__file__;"
+            "assert n.unavailable() is None, n.unavailable();"
+            "print(r.build(r.load_scene('builtin:teaching'), impl='native').digest)") % str(site)
+    packages = next(p for p in sys.path if p.endswith("site-packages"))
+    env = {**os.environ, "PYTHONPATH": f"{site}{os.pathsep}{packages}"}
+    env.pop("PLOC_CUDA_MODULES", None)
+    built = subprocess.run([sys.executable, "-S", "-c", code], capture_output=True, text=True, timeout=300,
+                           cwd=tmp_path, env=env)
+    assert built.returncode == 0, built.stderr[-3000:]
+    from ploc.reference import build, load_scene
+
+    assert built.stdout.strip() == build(load_scene("builtin:teaching"), impl="vectorized").digest
 
 
 def test_the_spec_imports_no_tool_at_run_time():

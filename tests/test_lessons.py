@@ -302,6 +302,14 @@ def test_system_exit_never_passes(tmp_path, capsys):
     assert "ended the process (os._exit? a crash?); that never counts as a pass" in out
 
 
+def test_prints_in_a_learners_file_keep_the_json_clean(tmp_path, capsys):
+    mine = tmp_path / "chatty.py"
+    mine.write_text(lessons.get(2).solution.read_text() + "\nprint('hello from the learner')\n")
+    assert ploc(["lesson", "check", "2", str(mine), "--json"]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["matches"] and "hello from the learner" in out.err
+
+
 def test_the_reference_itself_imported_is_not_an_answer(tmp_path):
     mine = tmp_path / "borrowed.py"
     mine.write_text("from ploc.reference.spec.sequential import tie_key\n")

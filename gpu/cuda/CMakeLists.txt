@@ -35,6 +35,13 @@ if(PLOC_PYTHON)
                     OUTPUT_VARIABLE nanobind_ROOT ERROR_QUIET)
     find_package(nanobind CONFIG QUIET)
   endif()
+  if(Python_FOUND AND NOT PLOC_CCCL_INCLUDE)
+    # No CCCL given (a wheel build): the headers of PyPI's nvidia-cuda-cccl, a build requirement.
+    execute_process(COMMAND "${Python_EXECUTABLE}" -c
+      "import importlib.util as u, pathlib as p; s = u.find_spec('nvidia'); print(next((str(d / 'cu13/include/cccl') for d in map(p.Path, s.submodule_search_locations) if (d / 'cu13/include/cccl').is_dir()), '') if s else '')"
+      OUTPUT_VARIABLE PLOC_CCCL_INCLUDE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    message(STATUS "ploc: CCCL from nvidia-cuda-cccl: ${PLOC_CCCL_INCLUDE}")
+  endif()
   if(Python_FOUND AND nanobind_FOUND)
     set(PLOC_MODULES ON)
   else()
@@ -127,4 +134,13 @@ if(PLOC_CUDA)
   add_executable(ploc_example_cuda examples/build_bvh.cpp)
   target_link_libraries(ploc_example_cuda PRIVATE ploc_cuda)
   set_target_properties(ploc_example_cuda PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PLOC_MODULE_DIR}")
+endif()
+
+# A wheel (`pip install .`, `pip wheel .`): scikit-build-core runs this file and installs the native
+# module into the package, beside gpu/cuda/native.py (pyproject.toml, [tool.scikit-build]).
+if(SKBUILD AND PLOC_MODULES)
+  install(TARGETS _ploc_native LIBRARY DESTINATION ploc/gpu/cuda)
+  if(PLOC_CUDA)
+    install(TARGETS _ploc_cuda LIBRARY DESTINATION ploc/gpu/cuda)
+  endif()
 endif()

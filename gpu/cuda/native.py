@@ -32,8 +32,13 @@ from ploc.reference.spec.scene import Scene
 from ploc.reference.spec.trace import COLLAPSE_FIELDS
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-# Where gpu/cuda/build.mk puts the modules; PLOC_CUDA_MODULES overrides it.
+# Where the modules are looked for, in order: $PLOC_CUDA_MODULES; this package's folder (a wheel or
+# `pip install .` puts _ploc_native there, built by scikit-build-core); the folder gpu/cuda/build.mk
+# builds both backends into for `make test`.
+PACKAGE_DIR = Path(__file__).resolve().parent
 MODULE_DIR = Path(os.environ.get("PLOC_CUDA_MODULES", REPO_ROOT / "build" / "ploc-cuda" / "modules"))
+MODULE_DIRS = ([Path(os.environ["PLOC_CUDA_MODULES"])] if "PLOC_CUDA_MODULES" in os.environ
+               else [PACKAGE_DIR, MODULE_DIR])
 
 _modules: dict[str, object] = {}
 
@@ -54,10 +59,10 @@ def _load(name: str):
     if name in _modules:
         return _modules[name]
     suffixes = importlib.machinery.EXTENSION_SUFFIXES
-    candidates = [MODULE_DIR / f"{name}{suffix}" for suffix in suffixes]
+    candidates = [folder / f"{name}{suffix}" for folder in MODULE_DIRS for suffix in suffixes]
     path = next((p for p in candidates if p.exists()), None)
     if path is None:
-        raise ModuleMissing(f"{name} not found in {MODULE_DIR}")
+        raise ModuleMissing(f"{name} not found in {' or '.join(map(str, MODULE_DIRS))}")
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

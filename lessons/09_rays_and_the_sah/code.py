@@ -73,23 +73,27 @@ def rank_agreement(rows: list[dict]) -> bool:
 
 def figures(folder: Path, rows: list[dict] | None = None) -> list[Path]:
     """The render and the four heatmaps, side by side (docs: generated/lessons/09-rays.png)."""
+    from matplotlib.colors import PowerNorm
     from matplotlib.figure import Figure
 
     rows = rows or trace_trees()
-    fig = Figure(figsize=(15, 3.8), layout="constrained")
-    axs = fig.subplots(1, len(rows) + 1)
+    fig = Figure(figsize=(11, 7.6), layout="constrained")
+    grid = fig.subplots(2, 3)
+    axs = [grid[0, 0], grid[0, 1], grid[0, 2], grid[1, 0], grid[1, 1]][:len(rows) + 1]
     width = rows[0]["prim"].shape[0]
     axs[0].imshow(shading(SCENE, rows[0]["prim"], width), cmap="gray", origin="lower", vmin=0, vmax=1)
-    axs[0].set_title(f"{SCENE}\n{width} x {width} primary rays", fontsize=10)
+    axs[0].set_title(f"{SCENE}, {width} x {width} rays", fontsize=12)
     top = max(float(r["visit_image"].max()) for r in rows)
     for ax, r in zip(axs[1:], rows):
-        image = ax.imshow(r["visit_image"], cmap="inferno", origin="lower", vmin=0, vmax=top)
-        ax.set_title(f"{r['tree']}: SAH {r['sah']:.1f}\n{r['visits']:.1f} nodes + {r['tests']:.1f} triangles per ray",
-                     fontsize=10)
-    for ax in axs:
+        # One scale for all four, square-root spaced so the few costly pixels do not hide the rest.
+        image = ax.imshow(r["visit_image"], cmap="inferno", origin="lower", norm=PowerNorm(0.5, vmin=0, vmax=top))
+        ax.set_title(f"{r['tree']}: SAH {r['sah']:.1f}\n{r['visits']:.2f} nodes + {r['tests']:.2f} tris / ray",
+                     fontsize=12)
+    for ax in grid.flat:
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.colorbar(image, ax=list(axs[1:]), shrink=0.8, label="nodes visited by the pixel's ray")
+    grid[1, 2].axis("off")
+    fig.colorbar(image, ax=grid[1, 2], fraction=0.5, label="nodes visited by the pixel's ray")
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "09-rays.png"
     fig.savefig(path, dpi=80)

@@ -60,6 +60,8 @@ def run_bench(args) -> int:
     from ploc.reference.tools.scenes import load_scene
     from ploc.reference.cli.common import emit_json
 
+    if args.embree_threads < 0:
+        raise ConfigError(f"--embree-threads must be >= 0 (0: every core), got {args.embree_threads}")
     repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
     if repeats < 1:
         raise ConfigError(f"--repeats must be at least 1, got {repeats}")

@@ -52,6 +52,10 @@ def run_stress(args) -> int:
     from ploc.reference.tools.stress.runner import run_cases, selected_cases
 
     check_outputs((args.output, "--output"))
+    if not args.fuzz >= 0:
+        from ploc.reference.spec.errors import ConfigError
+
+        raise ConfigError(f"--fuzz must be a number of seconds >= 0, got {args.fuzz}")
     impls = args.impl or executions.names()
     cases = selected_cases(args.case, args.group)
     with _progress(len(cases) * len(impls), enabled=not args.json) as step:

@@ -13,6 +13,7 @@ from ploc.reference.spec.trace import Trace
 from ploc.reference.cli.common import check_outputs, emit_json
 
 AXES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
+DPI_RANGE = (10, 600)  # 600 dpi frames of the default figure are 2760 x 3360 pixels, 37 MB each
 
 
 def _add_common(p) -> None:
@@ -82,6 +83,12 @@ def run_view(args) -> int:
     trace = Trace.load(args.trace)
     views = viewlib.parse_views(args.views) if args.views else INTERACTIVE_VIEWS
     step = int(args.step) if args.step.isdigit() else args.step
+    if isinstance(step, int):
+        from ploc.viz.steps import steps as trace_steps
+
+        count = len(trace_steps(trace))
+        if step >= count:
+            raise PlocError(f"--step {step} is out of range: {args.trace} has steps 0 .. {count - 1}")
     if args.save:
         stepper = Stepper(trace, views=views, controls=False, step=step, **_options(args))
         from ploc.reference.spec.archive import atomic_path
@@ -112,6 +119,8 @@ def run_animate(args) -> int:
     from ploc.viz.animate import animate
 
     check_outputs((args.output, "--output"), inputs=[args.trace])
+    if not DPI_RANGE[0] <= args.dpi <= DPI_RANGE[1]:  # memory grows as dpi^2: bounded before any figure
+        raise PlocError(f"--dpi must be in {DPI_RANGE[0]} .. {DPI_RANGE[1]}, got {args.dpi}")
     trace = Trace.load(args.trace)
     views = viewlib.parse_views(args.views) if args.views else viewlib.DEFAULT_VIEWS
     report = animate(trace, args.output, views=views, fps=args.fps, max_frames=args.max_frames, dpi=args.dpi,

@@ -102,13 +102,14 @@ MAX_META_BYTES = Limit("PLOC_MAX_META_BYTES", 1 << 20, "bytes")
 # A full bench.json is a few megabytes; a glTF's JSON rarely passes tens of megabytes.
 MAX_JSON_BYTES = Limit("PLOC_MAX_JSON_BYTES", 256 << 20, "bytes")
 # Our JSON nests 6 deep; glTF scenes exported from DCC tools nest nodes a few dozen deep. trimesh
-# flattens a node chain in super-quadratic time (3000 nodes: over a minute), 256 take a second.
+# flattens a node chain in super-quadratic time (3000 nodes: over a minute); 256 took 16 ms.
 MAX_NESTING_DEPTH = Limit("PLOC_MAX_NESTING_DEPTH", 256, "levels")
 # numpy's own cap on a .npy header is 10000 bytes; real PLY headers are under a kilobyte.
 MAX_HEADER_BYTES = Limit("PLOC_MAX_HEADER_BYTES", 1 << 20, "bytes")
 NPY_MAX_HEADER_BYTES = 10_000  # numpy's read_array_header default; headers this writes are 128
-# Each frame keeps its tree; ten thousand frames of the default city are about 1 GB.
-MAX_FRAMES = Limit("PLOC_MAX_FRAMES", 10_000, "frames")
+# Each frame keeps its tree: a frame of the default city (3080 triangles) holds 260 kB, so a
+# thousand frames are 260 MB, and 40 seconds of animation at 25 frames per second.
+MAX_FRAMES = Limit("PLOC_MAX_FRAMES", 1_000, "frames")
 # --ties paper merges one pair per iteration on identical primitives: n copies cost about n^2 / 2
 # cluster visits. Measured (2-core lab machine, native): 8192 copies build in 1.6 s, but their
 # trace takes 22 s, 1.5 GB of memory and 137 MB on disk; 4096 copies take a quarter of that.

@@ -452,9 +452,10 @@ fn parse_config(v: &Value) -> Result<Config, String> {
     })
 }
 
-/// Child links that form one tree rooted at node 0: `is_leaf` nodes have no children, the others
-/// two; no node is the child of two parents or of itself, the root of none, and every node hangs
-/// below the root (so no cycle: a walk up from any node reaches 0).
+/// Child links that form one tree rooted at node 0, as reference/spec/trace.py check_tree_links
+/// states them: `is_leaf` nodes have no children, the others two, each with a larger index than
+/// its parent (the ids count down to the root 0, so no cycle); no node is the child of two parents,
+/// and every node hangs below the root (a walk up from any node reaches 0).
 fn check_tree(name: &str, left: &[i32], right: &[i32], is_leaf: impl Fn(usize) -> bool) -> Result<(), String> {
     let m = left.len();
     let mut parent = vec![-1i64; m];
@@ -465,14 +466,16 @@ fn check_tree(name: &str, left: &[i32], right: &[i32], is_leaf: impl Fn(usize) -
             (true, _, _) => return Err(format!("{name}: leaf {p} has a child ({name}/left[{p}] = {l}, {name}/right[{p}] = {r})")),
             (false, _, _) => return Err(format!("{name}: interior node {p} lacks a child ({name}/left[{p}] = {l}, {name}/right[{p}] = {r})")),
         }
-        for c in [l, r] {
+        for (side, c) in [("left", l), ("right", r)] {
             if c < 0 {
                 continue;
             }
-            let c = c as usize;
-            if c == 0 {
-                return Err(format!("{name}: the root 0 is a child of node {p} (a cycle)"));
+            if c as usize <= p {
+                return Err(format!(
+                    "{name}/{side}: node {p} has child {c}, not in ({p}, {m}) (a child index is larger than its parent's; a cycle or an out-of-range link)"
+                ));
             }
+            let c = c as usize;
             if parent[c] >= 0 {
                 return Err(format!("{name}: node {c} is a child of both node {} and node {p}", parent[c]));
             }
@@ -531,7 +534,7 @@ mod tests {
         // A cycle away from the root where every node still has one parent: 3 -> (4, 6), 4 -> (3, 5).
         let leaf = |u: usize| [1, 2, 5, 6].contains(&u);
         let e = check_tree("t", &[1, -1, -1, 4, 3, -1, -1], &[2, -1, -1, 6, 5, -1, -1], leaf).unwrap_err();
-        assert!(e.contains("form a cycle"), "{e}");
+        assert_eq!(e, "t/left: node 4 has child 3, not in (4, 7) (a child index is larger than its parent's; a cycle or an out-of-range link)");
         // A node nobody points at.
         let leaf = |u: usize| u >= 1;
         let e = check_tree("t", &[1, -1, -1, -1], &[2, -1, -1, -1], leaf).unwrap_err();

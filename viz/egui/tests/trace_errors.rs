@@ -151,7 +151,7 @@ fn child_links_must_form_one_tree() {
     let dir = temp_dir("tree");
     let t = Trace::load(fixture("teaching.trace")).unwrap();
     let e = error_of(&poked(&dir, "nodes/left", 5, 0));
-    assert!(e.ends_with("nodes: the root 0 is a child of node 5 (a cycle)"), "{e}");
+    assert!(e.ends_with("nodes/left: node 5 has child 0, not in (5, 79) (a child index is larger than its parent's; a cycle or an out-of-range link)"), "{e}");
     // Node 5 takes node 7's left child as its own: that child now has two parents.
     let e = error_of(&poked(&dir, "nodes/left", 5, t.left[7]));
     assert!(e.contains(&format!("nodes: node {} is a child of both node 5 and node 7", t.left[7])) || e.contains("is a child of both"), "{e}");
@@ -160,7 +160,7 @@ fn child_links_must_form_one_tree() {
     let e = error_of(&poked(&dir, "nodes/right", 2, -1));
     assert!(e.contains("nodes: interior node 2 lacks a child"), "{e}");
     let e = error_of(&poked(&dir, "bvh/left", 0, 0));
-    assert!(e.contains("bvh: the root 0 is a child of node 0 (a cycle)"), "{e}");
+    assert!(e.contains("bvh/left: node 0 has child 0, not in (0, 45)"), "{e}");
     let e = error_of(&poked(&dir, "sort/order", 1, t.order[0]));
     assert!(e.ends_with(&format!("sort/order[1] = {} appears twice (not a permutation)", t.order[0])), "{e}");
     let e = error_of(&poked(&dir, "bvh/prims", 3, 40));
