@@ -2,6 +2,7 @@
 #   make demo   build the embedded default scene, print a report, write the BVH, trace and a picture
 #   make test   the whole test suite (PLOC_STRICT=1 turns skips for missing dependencies into failures)
 #   make contracts  the import layers (who may import whom), checked by import-linter
+#   make mutation   the planted bugs, and which independent test kills each (docs/how-we-know.md)
 
 PYTHON ?= python3
 VENV := .venv
@@ -10,7 +11,7 @@ STAMP := $(VENV)/.ploc-installed
 APT_PACKAGES := $(shell grep -v '^\#' .ci/apt-packages.txt)
 JOBS ?= 2
 
-.PHONY: demo test setup system-packages clean contracts
+.PHONY: demo test setup system-packages clean contracts mutation
 .DEFAULT_GOAL := demo
 
 # Each component adds its build steps to these lists in its own fragment (gpu/cuda/build.mk, ...):
@@ -31,6 +32,10 @@ setup: $(STAMP)
 # The import layers of design.md (pyproject.toml, [tool.importlinter]): the contracts, kept or broken.
 contracts: $(STAMP)
 	$(BIN)/lint-imports --config pyproject.toml
+
+# The planted bugs of docs/how-we-know.md, each run against the independent checks alone (minutes).
+mutation: $(STAMP) $(TEST_PREREQS)
+	$(BIN)/python -m tests.mutation.run
 
 # Debian packages: installed when we are root, otherwise named so the user can install them.
 system-packages:

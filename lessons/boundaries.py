@@ -52,8 +52,16 @@ class Probe:
     picture: dict = field(default_factory=dict)  # what checker_figure.draw needs
 
     def lines(self) -> list[str]:
-        return [f"case:      {self.rule}", f"call:      {self.call}", f"reference: {self.expected}",
-                f"yours:     {self.got}"]
+        import textwrap
+
+        case, _, rule = self.rule.partition(". Rule: ")
+        rows = [("case", case), ("rule", rule), ("call", self.call), ("reference", self.expected), ("yours", self.got)]
+        out = []
+        for name, text in rows:
+            if text:
+                wrapped = textwrap.wrap(text, 96, break_long_words=False, break_on_hyphens=False) or [""]
+                out += [f"{name + ':':11s}{wrapped[0]}"] + [f"{'':11s}{w}" for w in wrapped[1:]]
+        return out
 
 
 def reference_steps():

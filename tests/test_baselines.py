@@ -1,4 +1,4 @@
-"""The baselines (reference/baselines/): valid trees everywhere, each against its own oracle.
+"""The baselines (reference/tools/baselines/): valid trees everywhere, each against its own oracle.
 
 - every baseline passes the validator on the built-in and the shared scenes;
 - LBVH against a recursive radix-tree split (the highest differing bit of (code, position));

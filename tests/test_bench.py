@@ -26,11 +26,11 @@ def quick_run(tmp_path_factory):
 @pytest.mark.xdist_group("shared:teapot")
 def test_quick_bench_runs_and_checks_every_tree(quick_run):
     code, summary, out = quick_run
-    # Another registered execution may fail (its own tests say why); the bench must report it
-    # and go on. Every row of the reference, the baselines and Embree must pass.
+    # Every row passes: the reference, every registered execution that runs here, the baselines
+    # and Embree; none may error out (the bench would exit 1 and list it in "failures").
     failing = [r for r in summary["results"] if ("valid" in r or "error" in r) and checks(r) != "ok"]
-    assert code == (1 if failing else 0) and len(failing) == len(summary["failures"])
-    assert all(r["family"] == "execution" and "error" in r for r in failing), summary["failures"]
+    assert not failing and not summary["failures"], summary["failures"]
+    assert code == 0
     doc = json.loads((out / "bench.json").read_text())
     assert doc["format"] == "ploc-bench" and doc["machine"]["cores"] >= 1 and doc["settings"]["repeats"] == 1
     rows = [r for r in doc["results"] if "skipped" not in r]
@@ -39,9 +39,7 @@ def test_quick_bench_runs_and_checks_every_tree(quick_run):
     scenes = {r["scene"] for r in rows}
     assert "builtin:city" in scenes and any(s.endswith("teapot.npy") for s in scenes)
     for r in rows:
-        if "error" in r:
-            assert r["family"] == "execution", r
-            continue
+        assert "error" not in r, r
         assert r["build_seconds"] > 0 and len(r["build_times"]) == 1
         if "valid" not in r:
             assert r["family"] == "embree" and r["quality"] == "high"
@@ -101,7 +99,7 @@ def test_rerender_from_json(quick_run, tmp_path, capsys):
     """--from-json redraws the tables, plots and Markdown of a run without measuring again."""
     _, summary, _ = quick_run
     md = tmp_path / "tables.md"
-    assert main(["bench", "--from-json", summary["json"], "--out", str(tmp_path), "--markdown", str(md)]) in (0, 1)
+    assert main(["bench", "--from-json", summary["json"], "--out", str(tmp_path), "--markdown", str(md)]) == 0
     text = md.read_text()
     assert "| PLOC r=14 | adaptive |" in text and "Embree medium" in text and "builtin:city" in text
     assert (tmp_path / "bench-sah-vs-radius.png").exists()

@@ -1,5 +1,5 @@
 """The egui debugger from the Python side: `ploc debug`, the Rust first divergence against
-reference/compare.py, the error paths, and the real window under Xvfb.
+reference/spec/compare.py, the error paths, and the real window under Xvfb.
 
 `make test` builds viz/egui (viz/egui/build.mk, in its light `egui-test` profile) and runs its Rust
 tests before this suite, and names that binary in $PLOC_DEBUGGER; these tests never start a cargo

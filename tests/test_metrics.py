@@ -1,4 +1,4 @@
-"""Quality metrics (reference/metrics/) and the Embree anchor (reference/embree.py).
+"""Quality metrics (reference/tools/metrics/) and the Embree anchor (reference/tools/embree.py).
 
 Oracles: a brute-force closest hit (every ray against every triangle) for the traversal, a
 closed mesh for watertightness, plain loops for the Morton-window error, and Embree's robust

@@ -1,6 +1,6 @@
 """Ray traversal in the native backend (gpu/cuda/include/ploc/device/traverse.h).
 
-Two oracles: the numpy traversal of reference/metrics (same algorithm, written independently in
+Two oracles: the numpy traversal of reference/tools/metrics (same algorithm, written independently in
 array form: hits and counts must be identical, ray for ray) and Embree's robust closest hits
 (same hit or miss, t within 1e-5 relative, the same primitive unless two are hit at that t).
 """

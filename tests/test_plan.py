@@ -1,4 +1,4 @@
-"""The build plan (reference/plan.py): every skip leaves the tree as the full pipeline builds it,
+"""The build plan (reference/tools/plan.py): every skip leaves the tree as the full pipeline builds it,
 every `auto` choice is made for the reason it gives, and flat axes leave the codes alone where no
 axis is flat. Executions are also called directly (no plan) to compare with what the plan runs."""
 

@@ -1,4 +1,4 @@
-"""Refitting animated scenes (reference/refit.py): exact boxes on the old topology, the
+"""Refitting animated scenes (reference/tools/refit.py): exact boxes on the old topology, the
 refit-or-rebuild decision per frame, the frame loaders, and `ploc build` on an animation."""
 
 from __future__ import annotations

@@ -67,3 +67,10 @@ def test_bad_requests_exit_2(trace_file, tmp_path, capsys):
     assert main(["animate", str(tmp_path / "missing.trace"), "-o", str(tmp_path / "a.gif")]) == 2
     assert "not found" in capsys.readouterr().err
     assert not (tmp_path / "a.gif").exists()
+
+
+def test_a_chosen_cluster_beyond_a_later_array_falls_back_to_the_middle(trace_file, tmp_path, capsys):
+    trace, path = trace_file
+    code, report = animate(capsys, str(path), "-o", str(tmp_path / "c.gif"), "--views", "window", "--cluster", "15",
+                           "--max-frames", "5")
+    assert code == 0 and report["frames"] == 5, "slot 15 exists only in the first array of 16 copies"

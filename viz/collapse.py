@@ -2,7 +2,7 @@
 (the `costs` view; tree.draw_collapse draws the same decisions on the tree).
 
 For every interior node v of the binary tree the trace records the cost of v as one leaf,
-c_I·SA(v)·n(v), and as an interior node, c_T·SA(v) + C(left) + C(right) (reference/collapse.py).
+c_I·SA(v)·n(v), and as an interior node, c_T·SA(v) + C(left) + C(right) (reference/spec/collapse.py).
 The chart puts one point per node at (cost as a leaf, cost as interior), log-log, divided by
 SA(root) as the SAH cost is: above the diagonal the leaf is cheaper (adaptive mode collapses
 there). Colour is the decision after the top-down pass: green nodes become leaves, blue stay

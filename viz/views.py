@@ -132,6 +132,19 @@ def layout(fig, names: list[str], top: float = 1.0, bottom: float = 0.0) -> list
     return axes
 
 
+def fitted(trace, step: Step, options: dict) -> dict:
+    """`options` for a frame of an animation: a chosen cluster slot that the step's (shorter) array no
+    longer has falls back to the middle one, as in the stepper, instead of failing the whole film."""
+    from ploc.viz.steps import iteration_shown
+    from ploc.viz.tracedata import data
+
+    chosen = options.get("cluster")
+    k = iteration_shown(trace, step) if chosen is not None else None
+    if k is not None and chosen >= len(data(trace).clusters(k)):
+        return {**options, "cluster": None}
+    return options
+
+
 def render(fig, trace, step: Step, views=DEFAULT_VIEWS, reuse_layout: bool = False, **options) -> list[dict]:
     """Clear `fig` and draw `views` at `step` (regular views side by side, wide ones below);
     returns each view's counts. `reuse_layout`: the frames of an animation place their axes where
@@ -147,7 +160,7 @@ def render(fig, trace, step: Step, views=DEFAULT_VIEWS, reuse_layout: bool = Fal
     else:
         fig.set_layout_engine("none")
         axs = [fig.add_axes(box) for box in positions]
-    drawn = [draw(ax, trace, v, step, **options) for ax, v in zip(axs, views)]
+    drawn = [draw(ax, trace, v, step, **fitted(trace, step, options)) for ax, v in zip(axs, views)]
     title = fig.suptitle(headline(trace, step, fig.get_figwidth()), fontsize=10)
     if reuse_layout and positions is None:
         fig.draw_without_rendering()  # runs the constrained layout once

@@ -1,6 +1,6 @@
 """The GL execution of PLOC (Meister and Bittner, TVCG 2018): the registry's `gl` build function.
 
-The pipeline of reference/sequential.py, each step's shaders named by the step
+The pipeline of reference/spec/sequential.py, each step's shaders named by the step
 (ploc.reference.spec.steps; shaders/), all float32 arithmetic `precise` and in the reference's
 order, so the tree is the reference's bit for bit. Per step (its timer key, then its shaders):
 

@@ -1,4 +1,4 @@
-"""Step 5: subtree collapsing on the GPU (reference/collapse.py, the vectorized form's batches).
+"""Step 5: subtree collapsing on the GPU (reference/spec/collapse.py, the vectorized form's batches).
 
 The nodes one PLOC iteration created form one batch, a contiguous id range that
 mutual_merges_scan recorded with its indirect dispatch arguments; children lie in earlier

@@ -1,5 +1,5 @@
 """Step 4: the PLOC iterations, nearest-neighbour search, mutual merges and compaction, until one
-cluster remains (reference/sequential.py's loop).
+cluster remains (reference/spec/sequential.py's loop).
 
 Per iteration four dispatches, timed under the step they do: nearest_neighbours.comp
 ("nearest_neighbours"), mutual_merges.comp and mutual_merges_scan.comp (one workgroup;

@@ -36,7 +36,7 @@ def sah_by_hand(bvh: Bvh, c_t: float = 3.0, c_i: float = 2.0) -> float:
 def median_split_tree(boxes: np.ndarray, order) -> Bvh:
     """A balanced binary BVH over the primitives in `order`: halve the list, recurse.
 
-    Written in the canonical layout (reference/bvh.py): a node is numbered before its children,
+    Written in the canonical layout (reference/spec/bvh.py): a node is numbered before its children,
     so the root is 0 and every child has a larger index than its parent.
     """
     lo, hi, left, right, first, count, prims = [], [], [], [], [], [], []

@@ -1,4 +1,4 @@
-"""`ploc bench`: run time against error for PLOC, its baselines and Embree (reference/bench/).
+"""`ploc bench`: run time against error for PLOC, its baselines and Embree (reference/tools/bench/).
 
     ploc bench                      every built-in triangle scene of the default set and every shared scene
     ploc bench --quick              a smoke run: one or two small scenes, two radii, one repeat

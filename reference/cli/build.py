@@ -25,10 +25,10 @@ def register(sub) -> None:
     p.add_argument("--trace", help="also record the run and write the trace to this file")
     p.add_argument("--explain", action="store_true", help="print the build plan and why")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    # Quality metrics (reference/metrics/summary.py): computed for --json unless --no-metrics.
+    # Quality metrics (reference/tools/metrics/summary.py): computed for --json unless --no-metrics.
     p.add_argument("--metrics", action="store_true", help="also compute the quality metrics for the table")
     p.add_argument("--no-metrics", action="store_true", help="skip the quality metrics in --json")
-    # Animations (reference/refit.py): SCENE may be a folder of .npy frames or an (F, N, 3, 3) .npy.
+    # Animations (reference/tools/refit.py): SCENE may be a folder of .npy frames or an (F, N, 3, 3) .npy.
     p.add_argument("--frames", type=int, help="animate SCENE procedurally over this many frames (--deform)")
     p.add_argument("--deform", choices=DEFORMATIONS, default=None, help="the procedural animation (default wave)")
     p.add_argument("--refit-threshold", type=float, default=None,

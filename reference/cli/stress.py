@@ -4,7 +4,7 @@
     ploc stress --impl vectorized --case n= --no-files
     ploc stress --fuzz 60               also mutate the seed files for 60 seconds
     ploc stress --json -o report.json   the report as JSON (on stdout and/or in a file)
-    ploc stress --bench scale|plan|refit   the benchmarks (reference/stress/*.py); not tests
+    ploc stress --bench scale|plan|refit   the benchmarks (reference/tools/stress/*.py); not tests
 
 Exit code 0 when everything passed (an unavailable GPU execution is no failure; an execution
 refusing a config is one unless --allow-refused), 1 otherwise.
@@ -36,7 +36,7 @@ def register(sub) -> None:
                    help="also fuzz the loaders with mutated seed files for this long")
     p.add_argument("--allow-refused", action="store_true",
                    help="exit 0 even if an execution refused a config it does not implement")
-    p.add_argument("--bench", choices=BENCHES, help="run a benchmark instead (see reference/stress/)")
+    p.add_argument("--bench", choices=BENCHES, help="run a benchmark instead (see reference/tools/stress/)")
     p.add_argument("--triangles", type=int, default=None,
                    help="--bench scale: triangles to build (default 10M, tiled from dragon_res2)")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")

@@ -42,7 +42,8 @@ def run_compare(args) -> int:
         print(f"identical: {a.execution} and {b.execution} traces agree on every step "
               f"({a.iterations} iterations, digest {a.meta['digest'][:16]})")
     else:
-        print(f"{a.execution} (A) vs {b.execution} (B): {divergence}")
+        where = f" [{divergence.location}]" if divergence.location else ""
+        print(f"{a.execution} (A) vs {b.execution} (B): {divergence}{where}")
     return 0 if divergence is None else 1
 
 

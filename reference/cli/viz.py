@@ -138,6 +138,12 @@ def run_render(args) -> int:
 
     check_outputs((args.output, "--output"), inputs=[args.trace])
     trace = Trace.load(args.trace)
+    # Checked here, before pyvista starts a render window (seconds), as the 3D module checks them too.
+    if args.iteration is not None and not 0 <= args.iteration < max(trace.iterations, 1):
+        raise PlocError(f"iteration {args.iteration} is out of range: the trace has {trace.iterations} "
+                        f"(0 .. {trace.iterations - 1})")
+    if args.depth is not None and args.depth < 0:
+        raise PlocError(f"depth {args.depth} is out of range: depths start at 0 (the root)")
     panels = tuple(p.strip() for p in args.panels.split(","))
     if args.output:
         report = pyvista3d.render_png(trace, args.output, panels, args.iteration, args.depth, args.tree)

@@ -48,10 +48,14 @@ class Divergence:
             where.insert(0, f"iteration {self.iteration}")
         if self.index is not None:
             where.append(f"{self.what} {self.index}")
-        text = f"first divergence at {', '.join(where)}: {self.field} is {self.a!r} in A, {self.b!r} in B"
-        if self.array is not None and self.element is not None:
-            text += f" ({self.array}[{self.element}])"
-        return text
+        return f"first divergence at {', '.join(where)}: {self.field} is {self.a!r} in A, {self.b!r} in B"
+
+    @property
+    def location(self) -> str:
+        """Where the difference sits in the file: 'nodes/left[12]', or 'meta/digest'."""
+        if self.array is None:
+            return ""
+        return self.array if self.element is None else f"{self.array}[{self.element}]"
 
 
 def _value(x):

@@ -86,7 +86,7 @@ REGISTRY: dict[str, Execution] = {
                   "ploc.gpu.cuda.native:build_cuda", probe="ploc.gpu.cuda.native:cuda_unavailable", needs_gpu=True),
         Execution("gl", "GLSL 4.3 compute shaders (moderngl; EGL headless, llvmpipe without a GPU)",
                   "ploc.gpu.gl.build:build_gl", probe="ploc.gpu.gl.context:unavailable"),
-        # Baselines (reference/baselines/): other builders, compared by quality, never bit for bit.
+        # Baselines (reference/tools/baselines/): other builders, compared by quality, never bit for bit.
         Execution("lbvh", "baseline: Karras 2012 linear BVH on the same Morton codes",
                   "ploc.reference.tools.baselines.lbvh:build_lbvh", kind="baseline"),
         Execution("sweep", "baseline: top-down full-sweep SAH, the quality reference",

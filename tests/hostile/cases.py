@@ -68,6 +68,12 @@ SCENE_PATHS = [
     Case("scene-shared-dotdot", "scene:paths", lambda f: ["build", "shared:../../etc/passwd"], words=("no folders",)),
     Case("scene-shared-absolute", "scene:paths", lambda f: ["build", "shared:/etc/passwd"], words=("no folders",)),
     Case("scene-shared-hidden", "scene:paths", lambda f: ["build", "shared:.secret"], words=("no folders",)),
+    Case("scene-name-too-long", "scene:paths", lambda f: ["build", str(f / ("x" * 300 + ".obj"))], words=("x" * 20,)),
+    Case("scene-path-too-long", "scene:paths", lambda f: ["build", str(f) + "/d" * 3000 + ".obj"], words=("/d/d",)),
+    Case("scene-symlink-loop", "scene:paths", lambda f: ((f / "loop.obj").symlink_to(f / "loop.obj"),
+                                                        ["build", _p(f, "loop.obj")])[1], words=("loop.obj",)),
+    Case("output-path-too-long", "output", lambda f: ["build", "builtin:teaching", "--out", str(f) + "/d" * 3000 + ".bvh"],
+         words=("/d/d",)),
     Case("scene-animation-folder-empty", "scene:paths",
          lambda f: (f / "frames").mkdir() or ["build", _p(f, "frames")], words=("needs .npy frames",)),
 ]

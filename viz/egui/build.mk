@@ -42,8 +42,6 @@ $(EGUI_FIXTURES)/.stamp: $(STAMP) $(shell find reference -name '*.py') $(EGUI_DI
 
 egui-fixtures: $(EGUI_FIXTURES)/.stamp
 
-# XDG_RUNTIME_DIR: Mesa's Vulkan driver looks for a Wayland session there and complains on
-# stderr when it is unset (as under CI); a private empty folder keeps the log clean.
+# The Rust tests need no display and no GPU (the snapshots are rasterised on the CPU).
 egui-test: egui-all egui-fixtures
-	@mkdir -p -m 700 build/egui-xdg
-	cd $(EGUI_DIR) && XDG_RUNTIME_DIR=$(CURDIR)/build/egui-xdg $(CARGO) test --profile $(EGUI_PROFILE) --locked
+	cd $(EGUI_DIR) && $(CARGO) test --profile $(EGUI_PROFILE) --locked

@@ -19,6 +19,9 @@
 #include "ploc/device/morton_codes.h"
 #if PLOC_CUDA
 #include "ploc/device/iterate_cuda.cuh"
+#else
+#include "ploc/native/input_check.h"
+#include "ploc/native/morton30.h"
 #endif
 
 PLOC_NAMESPACE_BEGIN
@@ -108,19 +111,37 @@ void run(Context& ctx, const float* boxes, int32_t n, float largest, const Confi
   auto t0 = Clock::now();
   const int32_t exponent = frame_exponent(largest);
   const float s = frame_scale(exponent);
-  const MortonFrame frame = morton_frame_of(ctx, boxes, n, s, config);
-  DeviceArray<uint64_t> codes(n, ctx, "Morton codes");
-  morton_codes(ctx, boxes, n, s, frame, codes.data());
-  if (trace) {
-    trace->frame_exponent = exponent;
-    trace->frame = frame;
-    trace->codes = HostArray<uint64_t>(n);
-    download(ctx, trace->codes.data(), codes.data(), n);
-  }
   DeviceArray<int32_t> order(n, ctx, "sorted primitive order");
-  auto t1 = stage("morton_codes");
-  sort_by_code(ctx, codes.data(), order.data(), n, config.morton_bits);
-  codes = DeviceArray<uint64_t>();
+  Clock::time_point t1;
+#if !PLOC_CUDA
+  if (config.morton_bits == 30) {  // uint32 codes, the 3-pass radix sort (native/morton30.h, radix_sort.h)
+    const Bounds bounds = centroid_bounds_30(ctx, boxes, n, s);
+    const MortonFrame frame = morton_frame_of(ctx, boxes, n, s, config, &bounds);
+    DeviceArray<uint32_t> codes(n, ctx, "Morton codes");
+    morton_codes_30(ctx, boxes, n, s, frame, codes.data());
+    if (trace) {
+      trace->frame_exponent = exponent;
+      trace->frame = frame;
+      trace->codes = HostArray<uint64_t>(n);
+      for (int32_t i = 0; i < n; ++i) trace->codes[i] = codes.data()[i];
+    }
+    t1 = stage("morton_codes");
+    radix_sort_30(ctx, codes.data(), order.data(), n);
+  } else
+#endif
+  {
+    const MortonFrame frame = morton_frame_of(ctx, boxes, n, s, config);
+    DeviceArray<uint64_t> codes(n, ctx, "Morton codes");
+    morton_codes(ctx, boxes, n, s, frame, codes.data());
+    if (trace) {
+      trace->frame_exponent = exponent;
+      trace->frame = frame;
+      trace->codes = HostArray<uint64_t>(n);
+      download(ctx, trace->codes.data(), codes.data(), n);
+    }
+    t1 = stage("morton_codes");
+    sort_by_code(ctx, codes.data(), order.data(), n, config.morton_bits);
+  }
 
   DeviceArray<float> lo(3 * static_cast<int64_t>(m), ctx, "node boxes"), hi(3 * static_cast<int64_t>(m), ctx, "node boxes");
   DeviceArray<int32_t> left(m, ctx, "node children"), right(m, ctx, "node children");
@@ -170,10 +191,15 @@ void check_count(size_t n) {
 float check_input(Context& ctx, const float* device_boxes, const float* host_boxes, size_t n) {
   check_count(n);
   const int64_t count = static_cast<int64_t>(n);
+#if PLOC_CUDA
   const InputSummary summary = thrust::transform_reduce(
       ctx.exec(), thrust::counting_iterator<int64_t>(0), thrust::counting_iterator<int64_t>(count),
       SummariseBox{device_boxes, count}, InputSummary{count, 0.0f}, CombineSummaries{});
   ctx.launched("boxes: input check");
+#else  // the same summary from vectorised loops (native/input_check.h)
+  const BoxCheck checked = check_boxes(ctx, device_boxes, count);
+  const InputSummary summary{checked.first_bad, checked.largest};
+#endif
   if (summary.first_bad < count)
     throw std::invalid_argument(describe_bad_primitive(host_boxes + 6 * summary.first_bad, summary.first_bad));
   return summary.largest;
@@ -276,6 +302,15 @@ Bvh canonical(const BinaryTree& binary) {
 Bvh build(const float* boxes, size_t n, const Config& config) {
   BuildOutput out = build_full(boxes, n, config);
   return out.collapsed ? std::move(out.bvh) : canonical(out.binary);
+}
+
+void give_back_host_memory(void* p, size_t bytes) noexcept {
+#if PLOC_CUDA
+  (void)bytes;
+  std::free(p);
+#else
+  if (p) BlockCache::instance().give_back(p, bytes);
+#endif
 }
 
 const char* backend_name() { return kBackend; }

@@ -24,10 +24,22 @@ using namespace nb::literals;
 
 namespace {
 
+// The array's memory goes back to the build's cache when numpy frees it (api.h
+// give_back_host_memory), so rebuilding writes into pages already mapped.
+struct HeldBlock {
+  void* p;
+  size_t bytes;
+};
+
 template <class T>
 nb::object to_numpy(ploc::HostArray<T>&& a, std::vector<size_t> shape) {
+  const size_t bytes = a.size() * sizeof(T);
   T* p = a.size() ? a.release() : static_cast<T*>(std::malloc(sizeof(T)));
-  nb::capsule owner(p, [](void* q) noexcept { std::free(q); });
+  nb::capsule owner(new HeldBlock{p, bytes ? bytes : sizeof(T)}, [](void* q) noexcept {
+    auto* held = static_cast<HeldBlock*>(q);
+    ploc::give_back_host_memory(held->p, held->bytes);
+    delete held;
+  });
   return nb::cast(nb::ndarray<nb::numpy, T>(p, shape.size(), shape.data(), owner));
 }
 

@@ -1,4 +1,4 @@
-// Per binary node, what subtree collapsing (reference/collapse.py) computes; the trace's
+// Per binary node, what subtree collapsing (reference/spec/collapse.py) computes; the trace's
 // collapse/* arrays are these fields. 40 bytes, std430.
 #define STATE_INVALID 0u
 #define STATE_INTERIOR 1u

@@ -1,9 +1,9 @@
 // Shared by every PLOC shader: the workgroup size, the layout of the state buffer, and the
-// float32 formulas of reference/geometry.py, mirrored operation for operation.
+// float32 formulas of reference/spec/geometry.py, mirrored operation for operation.
 //
 // Bit exactness: every arithmetic result that feeds a decision or an output is `precise`, so the
 // compiler may not contract a*b + c into an FMA or reorder it. Unions use explicit selects,
-// `a < b ? a : b`, exactly as reference/sequential.py's union (GLSL's min() returns its first
+// `a < b ? a : b`, exactly as reference/spec/sequential.py's union (GLSL's min() returns its first
 // argument on ties, which differs for -0.0 and +0.0).
 
 #define WG 256u                 // invocations per workgroup, for every shader

@@ -1,7 +1,7 @@
 #version 430
 // Step 3c, sort: the sorted primitives are the first clusters. The i-th primitive in Morton order
 // becomes leaf node N-1+i (its box in input coordinates) and cluster slot i (its box in the
-// normalised frame), as in reference/sequential.py.
+// normalised frame), as in reference/spec/sequential.py.
 #include "common.glsl"
 #include "cluster.glsl"
 layout(local_size_x = WG) in;

@@ -19,7 +19,7 @@ The other systems the PLOC paper compares with, and PLOC's successor, each at it
 They share `hierarchy.py` (the sorted primitives and LBVH's radix tree with node ranges) and
 `agglomerate.py` (greedy clustering of many small sets in lock-step).
 
-They register in `reference/executions.py` with kind="baseline": the equivalence tests do not
+They register in `reference/tools/executions.py` with kind="baseline": the equivalence tests do not
 compare them with the reference (they build other trees on purpose); they are validated and
 compared by quality. Each honours `Config.leaves` by running PLOC's own collapse on its binary
 tree, so a leaf policy costs every builder the same. None records a trace: the trace format

@@ -4,7 +4,7 @@ For each scene, deformation and execution, every frame is first rebuilt (the bas
 time and SAH cost per frame); then `build_animation` runs with several thresholds. Reported per
 threshold: rebuilds, total time against the baseline's, and the quality lost, the refitted
 frames' SAH cost over the rebuilt frame's (mean and worst). The refit itself is numpy for every
-execution (reference/refit.py), so the saving shrinks as the build gets faster.
+execution (reference/tools/refit.py), so the saving shrinks as the build gets faster.
 """
 
 from __future__ import annotations

@@ -56,6 +56,12 @@ struct Hits {
 Hits trace_rays(const BvhView& bvh, const float* triangles, size_t triangle_count, const float* origins,
                 const float* directions, size_t ray_count, float t_max);
 
+// Takes back the memory of an array a build's output released (HostArray::release) once its
+// user is done with it; std::free is as correct. Native: the block joins the working-memory
+// cache, so the next build of the same size writes its outputs into pages already mapped (no
+// first-touch faults). CUDA: std::free. The Python module's numpy arrays end here.
+void give_back_host_memory(void* p, size_t bytes) noexcept;
+
 // Which backend this library is ("native" or "cuda"), and whether it can run here: an empty
 // string when it can, else why not (e.g. "no CUDA device: ...").
 const char* backend_name();

@@ -303,7 +303,7 @@ fn draw(ui: &mut Ui, run: &Run, step: Step, selection: Option<usize>, state: &mu
                 let nn = it.nn[j] as usize;
                 tip.push_str(&format!("\nnearest neighbour: slot {nn} (node {}), d = {:.4e}", it.clusters[nn], it.distance[j]));
                 if it.new_node[j] >= 0 {
-                    tip.push_str(&format!("\nmerge: creates node {}", it.new_node[j]));
+                    tip.push_str(&format!("\nmutual_merges: creates node {}", it.new_node[j]));
                 }
                 if it.next_position[j] >= 0 {
                     tip.push_str(&format!("\ncompaction: -> slot {} of the next array", it.next_position[j]));

@@ -25,8 +25,10 @@
 #include <thrust/system/cuda/execution_policy.h>
 #else
 #include <omp.h>
+#include <sys/mman.h>
 
 #include <atomic>
+#include <mutex>
 #include <thrust/system/omp/execution_policy.h>
 #endif
 #include <thrust/for_each.h>
@@ -41,6 +43,58 @@ inline void cuda_check(cudaError_t status, const char* what) {
   (void)cudaGetLastError();  // clear a non-sticky error so the next build starts clean
   if (status == cudaErrorMemoryAllocation) throw OutOfMemory("out of device memory: " + message);
   throw DeviceError("CUDA error in " + message);
+}
+#endif
+
+#if !PLOC_CUDA
+// The native backend's cache of freed blocks, shared by every thread's Context (a mutex: a build
+// takes a few dozen blocks). At most kCacheBytes stay cached; a block past that is freed.
+class BlockCache {
+ public:
+  static constexpr size_t kCacheBytes = size_t(1) << 30;
+  static BlockCache& instance() {
+    static BlockCache* cache = new BlockCache;  // never destroyed: numpy may give blocks back at exit
+    return *cache;
+  }
+  void* take(size_t bytes) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = blocks_.find(bytes);
+    if (it == blocks_.end()) return nullptr;
+    void* p = it->second;
+    blocks_.erase(it);
+    cached_ -= bytes;
+    return p;
+  }
+  void give_back(void* p, size_t bytes) noexcept {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (cached_ + bytes <= kCacheBytes) {
+        try {
+          blocks_.emplace(bytes, p);
+          cached_ += bytes;
+          return;
+        } catch (...) {
+        }
+      }
+    }
+    std::free(p);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::multimap<size_t, void*> blocks_;
+  size_t cached_ = 0;
+};
+
+// A new block from the system. Blocks of 4 MiB and more are 2 MiB aligned and asked to be backed
+// by transparent huge pages: a first touch then faults once per 2 MiB instead of once per 4 KiB
+// (a 10M-primitive build touches about 1.4 GB). Freed with std::free like any other block.
+inline void* fresh_block(size_t bytes) {
+  constexpr size_t kHuge = size_t(2) << 20;
+  if (bytes < 2 * kHuge) return std::malloc(bytes);
+  void* p = std::aligned_alloc(kHuge, (bytes + kHuge - 1) / kHuge * kHuge);
+  if (p) madvise(p, (bytes + kHuge - 1) / kHuge * kHuge, MADV_HUGEPAGE);
+  return p;
 }
 #endif
 
@@ -117,29 +171,19 @@ struct Context {
   auto exec() { return thrust::cuda::par_nosync(ThrustAllocator{this}).on(stream); }
 #else
   // Freed working memory is kept for the next build (a renderer rebuilds every frame): a block of
-  // the same size comes back without malloc or the page faults of fresh memory. At most
-  // kCacheBytes stay cached; memory handed to the caller (to_host) leaves the cache for good.
-  static constexpr size_t kCacheBytes = size_t(1) << 30;
-  std::multimap<size_t, void*> cache;
-  size_t cached_bytes = 0;
-
+  // the same size comes back without malloc or the page faults of fresh memory (BlockCache,
+  // one per process). Memory handed to the caller (to_host) leaves the accounting; the
+  // Python module gives it back to the cache when numpy frees the array (give_back), so the
+  // next build's outputs land in pages already mapped.
   Context() = default;
-  ~Context() {
-    for (auto& block : cache) std::free(block.second);
-  }
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
 
   void* allocate(size_t bytes, const char* what) {
     check_limit(bytes, what);
-    void* p = nullptr;
-    auto it = cache.find(bytes);
-    if (it != cache.end()) {
-      p = it->second;
-      cache.erase(it);
-      cached_bytes -= bytes;
-    } else if (bytes) {
-      p = std::malloc(bytes);
+    void* p = bytes ? BlockCache::instance().take(bytes) : nullptr;
+    if (bytes && !p) {
+      p = fresh_block(bytes);
       if (!p) throw OutOfMemory("out of memory allocating " + std::to_string(bytes) + " bytes for " + what);
     }
     live_bytes += bytes;
@@ -148,17 +192,7 @@ struct Context {
   }
   void release(void* p, size_t bytes) noexcept {
     live_bytes -= bytes;
-    if (!p) return;
-    if (cached_bytes + bytes > kCacheBytes) {
-      std::free(p);
-      return;
-    }
-    try {
-      cache.emplace(bytes, p);
-      cached_bytes += bytes;
-    } catch (...) {
-      std::free(p);
-    }
+    if (p) BlockCache::instance().give_back(p, bytes);
   }
   // The memory leaves the cache's accounting (its new owner frees it).
   void disown(size_t bytes) noexcept { live_bytes -= bytes; }

@@ -93,10 +93,14 @@ struct CodeOf {
   }
 };
 
-inline MortonFrame morton_frame_of(Context& ctx, const float* boxes, int64_t n, float s, const Config& config) {
+// `centroid_bounds`, when given, are the centroid bounds already reduced (native/morton30.h).
+inline MortonFrame morton_frame_of(Context& ctx, const float* boxes, int64_t n, float s, const Config& config,
+                                   const Bounds* centroid_bounds = nullptr) {
   const Bounds init{{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
   const auto first = thrust::counting_iterator<int64_t>(0), last = thrust::counting_iterator<int64_t>(n);
-  const Bounds b = thrust::transform_reduce(ctx.exec(), first, last, CentroidBounds{boxes, s}, init, MergeBounds{});
+  const Bounds b = centroid_bounds ? *centroid_bounds
+                                   : thrust::transform_reduce(ctx.exec(), first, last, CentroidBounds{boxes, s}, init,
+                                                              MergeBounds{});
   ctx.launched("morton_codes: centroid bounds");
   if (config.morton_extended) {
     // Min and max are exact; a zero's sign does not reach the size scale (x - (-0) == x - 0).
@@ -132,10 +136,7 @@ inline void sort_by_code(Context& ctx, uint64_t* codes, int32_t* order, int64_t 
              "sort: radix sort");
   ctx.launched("sort: radix sort");
 #else
-  if (morton_bits == 30) {
-    radix_sort_30(ctx, codes, order, n);
-    return;
-  }
+  (void)morton_bits;  // 30-bit codes take the uint32 path of native/morton30.h and radix_sort.h
   thrust::sequence(ctx.exec(), order, order + n);
   thrust::stable_sort_by_key(ctx.exec(), codes, codes + n, order);
 #endif

@@ -21,6 +21,7 @@
 #include "../block/window.h"
 #include "../config.h"
 #include "context.h"
+#include "../native/window_avx512.h"
 
 PLOC_NAMESPACE_BEGIN
 
@@ -47,6 +48,10 @@ struct WindowTileSearch {
   float* distance;  // null unless the trace records it
 
   void operator()(int64_t index) const {
+#if PLOC_WINDOW_AVX512
+    window_tile_avx512(clusters, s, count, radius, tile_size, ties, static_cast<int32_t>(index), nn, distance);
+    return;
+#endif
     const Tile w = tile_of(static_cast<int32_t>(index), tile_size, count, radius);
     thread_local std::vector<uint64_t> keys;
     thread_local std::vector<float> d, window;
