@@ -3,8 +3,9 @@
 Each lesson is a folder `lessons/NN_slug/` with `lesson.md` (the prose, also a page of the docs
 site) and `code.py` (runnable: `ploc lesson run N`). A lesson with an exercise also has
 `exercise.py`, the learner's template: one function to fill in, which `ploc lesson check N FILE`
-runs inside the reference pipeline (lessons/pipeline.py) and compares, trace against trace, with
-the reference. Worked solutions live in `lessons/solutions/`, out of the learner's way, and the
+calls directly on its step's boundary cases (lessons/boundaries.py) and runs inside the reference
+pipeline (lessons/pipeline.py), comparing trace against trace with the reference
+(lessons/checker.py). Lessons 9 and 10 trace rays through the trees and put PLOC in its history. Worked solutions live in `lessons/solutions/`, out of the learner's way, and the
 test suite checks them.
 """
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import functools
 import signal
 import threading
+import time
 
 DEFAULT_SECONDS = 2.0  # per call: the steps are microseconds; a learner's slow loop is still far inside
 
@@ -54,10 +55,10 @@ class _Expired(BaseException):
 def limited(call, name: str, seconds: float, describe=lambda: ""):
     """Run `call()` under the time limit and the exit guard (see the module docstring)."""
     use_timer = seconds and threading.current_thread() is threading.main_thread()
-    previous = None
+    previous, outer, start = None, (0.0, 0.0), time.monotonic()
     if use_timer:
         previous = signal.signal(signal.SIGALRM, _alarm)
-        signal.setitimer(signal.ITIMER_REAL, seconds)
+        outer = signal.setitimer(signal.ITIMER_REAL, seconds)  # an outer timer (a test runner's) is kept
     try:
         return call()
     except _Expired:
@@ -68,6 +69,8 @@ def limited(call, name: str, seconds: float, describe=lambda: ""):
         if use_timer:
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, previous)
+            if outer[0] > 0:  # give the outer timer back what it had left
+                signal.setitimer(signal.ITIMER_REAL, max(outer[0] - (time.monotonic() - start), 1e-3), outer[1])
 
 
 def guarded(function, name: str, seconds: float = DEFAULT_SECONDS):

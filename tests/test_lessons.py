@@ -277,6 +277,25 @@ def test_an_infinite_loop_stops_with_a_clear_message(tmp_path):
     assert "raised TimeLimit: merges_at()(0, [1, 0]) did not return within 0.2 s: an infinite loop" in text, text
 
 
+def test_the_time_limit_keeps_an_outer_timer():
+    """A test runner's own SIGALRM timer survives the checker's per-call limit."""
+    import signal
+
+    from ploc.lessons.limits import guarded
+
+    fired = []
+    previous = signal.signal(signal.SIGALRM, lambda *_: fired.append(True))
+    try:
+        signal.setitimer(signal.ITIMER_REAL, 0.5)
+        assert guarded(lambda x: x + 1, "f()")(1) == 2
+        assert 0 < signal.getitimer(signal.ITIMER_REAL)[0] <= 0.5
+        time.sleep(0.7)
+        assert fired
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
 def test_a_loop_that_catches_exception_still_stops(tmp_path):
     mine = tmp_path / "stubborn.py"
     mine.write_text("def tie_key(i, j, ties):\n    while True:\n        try:\n            pass\n"

@@ -82,7 +82,7 @@ def title(ax, text: str, fontsize: float = 9) -> None:
     import textwrap
 
     fig = ax.get_figure()
-    width_pt = ax.get_position().width * fig.get_figwidth() * 72 if fig is not None else 1e9
+    width_pt = ax.get_position(original=True).width * fig.get_figwidth() * 72 if fig is not None else 1e9
     ax.set_title(textwrap.fill(text, max(int(width_pt / (0.5 * fontsize)), 30)), fontsize=fontsize)
 
 

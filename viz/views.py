@@ -164,7 +164,7 @@ def render(fig, trace, step: Step, views=DEFAULT_VIEWS, reuse_layout: bool = Fal
     title = fig.suptitle(headline(trace, step, fig.get_figwidth()), fontsize=10)
     if reuse_layout and positions is None:
         fig.draw_without_rendering()  # runs the constrained layout once
-        cache[tuple(names)] = [ax.get_position() for ax in axs]
+        cache[tuple(names)] = [ax.get_position(original=True) for ax in axs]
         cache[("title", *names)] = title.get_position()
     elif positions is not None:
         title.set_position(cache[("title", *names)])

@@ -91,11 +91,9 @@ def on_files(files, config, **kwargs):
 def lesson_figures(files, config) -> None:
     """Figures a lesson's code draws itself (a `figures(folder)` function in its code.py, e.g. lesson
     9's ray-traced heatmaps), made at build time into generated/lessons/ of the site."""
-    import tempfile
-
     from ploc import lessons
 
-    folder = Path(tempfile.mkdtemp(prefix="ploc-lesson-figures-"))
+    folder = ROOT / "build" / "docs-figures"  # build/ is ignored by git; rewritten on every build
     for lesson in lessons.LESSONS:
         code = lessons.load_code(lesson.number)
         if not hasattr(code, "figures"):

@@ -126,18 +126,68 @@ def cxx_policy(module, **knobs):
     return policy
 
 
-def _as_boxes(primitives) -> np.ndarray:
-    """(N, 2, 3) float32 boxes of validated primitives, with the spec's messages for bad input."""
+def _unchecked_boxes(primitives) -> np.ndarray | None:
+    """(N, 2, 3) boxes for the C++ build straight from float32 C-contiguous boxes or triangles, left
+    unchecked here: the build's own input pass checks every box (finite, lo <= hi, no -0.0) before
+    anything else runs, so a valid scene is validated once per build. None for anything else
+    (another dtype or layout), which goes through the spec's Scene."""
+    a = primitives
+    if not (isinstance(a, np.ndarray) and a.dtype == np.float32 and a.dtype.isnative and a.ndim == 3
+            and a.shape[0] > 0 and a.shape[2] == 3 and a.flags.c_contiguous):
+        return None
+    if a.shape[1] == 2:
+        return a
+    if a.shape[1] == 3:  # triangles: min and max are exact, and NaN stays NaN for the check to find
+        return np.stack([a.min(axis=1), a.max(axis=1)], axis=1)
+    return None
+
+
+def _scene_boxes(primitives) -> np.ndarray:
+    """(N, 2, 3) float32 boxes of primitives the spec's Scene accepts (canonical: -0.0 is +0.0);
+    SceneError, with the spec's message naming the first bad primitive, for the others."""
     return np.ascontiguousarray(Scene("input array", primitives).boxes)
 
 
-def _run(module, boxes, config: Config, record, progress, **knobs) -> BuildOutput:
+_leaf_ranges_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _binary_bvh(out: dict) -> Bvh:
+    """result.binary_bvh of the C++ arrays, with first/count of the binary layout (a function of N
+    alone: -1/0 for the N-1 interior nodes, i/1 for leaf N-1+i) made once per N and shared
+    read-only, instead of two fresh (2N-1)-arrays per build."""
+    n = len(out["order"])
+    if n not in _leaf_ranges_cache:
+        reference = binary_bvh(out["binary_lo"][:0], out["binary_hi"][:0], out["binary_left"][:0],
+                               out["binary_right"][:0], out["order"])
+        for a in (reference.first, reference.count):
+            a.flags.writeable = False
+        _leaf_ranges_cache.clear()  # one N at a time: a renderer rebuilds one scene
+        _leaf_ranges_cache[n] = (reference.first, reference.count)
+    first, count = _leaf_ranges_cache[n]
+    return Bvh(lo=out["binary_lo"], hi=out["binary_hi"], left=out["binary_left"], right=out["binary_right"],
+               first=first, count=count, prims=out["order"])
+
+
+def _run(module, primitives, config: Config, record, progress, **knobs) -> BuildOutput:
     if not isinstance(config, Config):
         raise ConfigError(f"config must be a ploc.reference.spec.config.Config, got {type(config).__name__}")
-    boxes = _as_boxes(boxes)
-    out = module.build(boxes, cxx_config(module, config), cxx_policy(module, **knobs), record=record is not None,
-                       progress=progress)
-    binary = binary_bvh(out["binary_lo"], out["binary_hi"], out["binary_left"], out["binary_right"], out["order"])
+    cxx = cxx_config(module, config)
+    policy = cxx_policy(module, **knobs)
+    boxes = _unchecked_boxes(primitives)
+    try:
+        if boxes is None:
+            raise ValueError("not float32 C-contiguous (N, 2, 3) boxes or (N, 3, 3) triangles")
+        out = module.build(boxes, cxx, policy, record=record is not None, progress=progress)
+    except ValueError:
+        # The C++ check (or the layout) refused the input: the spec's Scene names the first bad
+        # primitive with the reference's message, or canonicalises what it accepts (-0.0) for
+        # the build to run on. Boxes it returns unchanged were not the reason (e.g. a progress
+        # callback raised): that error stands.
+        canonical = _scene_boxes(primitives)
+        if boxes is not None and np.array_equal(canonical.view(np.uint32), boxes.view(np.uint32)):
+            raise
+        out = module.build(canonical, cxx, policy, record=record is not None, progress=progress)
+    binary = _binary_bvh(out)
     if config.collapses:
         bvh = Bvh(lo=out["lo"], hi=out["hi"], left=out["left"], right=out["right"], first=out["first"],
                   count=out["count"], prims=out["prims"])

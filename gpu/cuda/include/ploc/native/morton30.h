@@ -71,9 +71,16 @@ inline Bounds centroid_bounds_30(Context& ctx, const float* boxes, int64_t n, fl
           }
         }
         Bounds& r = partial[static_cast<size_t>(k)];
+        alignas(64) float l[16], h[16];
         for (int a = 0; a < 3; ++a) {
-          r.lo[a] = _mm512_reduce_min_ps(lo[a]);
-          r.hi[a] = _mm512_reduce_max_ps(hi[a]);
+          _mm512_store_ps(l, lo[a]);
+          _mm512_store_ps(h, hi[a]);
+          r.lo[a] = l[0];
+          r.hi[a] = h[0];
+          for (int j = 1; j < 16; ++j) {
+            r.lo[a] = l[j] < r.lo[a] ? l[j] : r.lo[a];
+            r.hi[a] = h[j] > r.hi[a] ? h[j] : r.hi[a];
+          }
         }
       },
       1, n);
