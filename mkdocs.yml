@@ -110,15 +110,17 @@ nav:
       - lessons/09_rays_and_the_sah.md
       - lessons/10_history.md
   - Design:
+      - "Architecture: layers, vocabulary, Config": architecture.md
       - Executions and their equivalence: executions.md
       - Trace format: trace-format.md
       - Numerical robustness: robustness.md
       - How we know it is right: how-we-know.md
+      - "Input limits and the file boundary": limits.md
   - Reference:
       - Command line: reference/cli.md
-      - "Python API: reference": reference/api-reference.md
-      - "Python API: lessons": reference/api-lessons.md
-      - "Python API: viz": reference/api-viz.md
+      - "Python API: ploc.reference": reference/api-reference.md
+      - "Python API: ploc.lessons": reference/api-lessons.md
+      - "Python API: ploc.viz": reference/api-viz.md
   - Benchmarks:
       - Overview: benchmarks.md
       - Native CPU build: benchmarks-native.md

@@ -253,3 +253,22 @@ def test_hits_agree_with_embree_for_every_builder(spec):
             hits = trace(bvh, mesh.primitives, origins, directions)
             report = agreement(hits, theirs, mesh.primitives, origins, directions)
             assert report["agree"], f"{spec}, {name} tree, {traversal} traversal: {report}"
+
+
+def test_a_scene_at_the_float32_limit_gets_no_ray_metrics_and_no_warning():
+    """At +-3.4e38 the cameras' eyes and the float32 ray parameters overflow: the metrics say so
+    instead of reporting a ray cost measured on overflowed rays (and numpy warns of nothing)."""
+    import warnings
+
+    from ploc.reference import build
+    from ploc.reference.spec.scene import Scene
+    from ploc.reference.tools.metrics.rays import unsuitable
+    from ploc.reference.tools.metrics.summary import tree_metrics
+
+    huge = np.array([[[-3.4e38, 0, 0], [3.4e38, 1, 0], [0, 3.4e38, 1]], [[0, 0, 0], [1, 0, 0], [0, 1, 0]]], np.float32)
+    scene = Scene("huge", huge)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        metrics = tree_metrics(scene, build(scene, impl="vectorized"))
+    assert "overflow" in metrics["ray_cost"]["skipped"] and "skipped" in metrics["embree_agreement"]
+    assert unsuitable(huge[1:] * np.float32(1e6)) is None  # an ordinary large scene is measured

@@ -3,8 +3,10 @@
 The C++ pipeline (gpu/cuda/src, include/ploc) is compiled into two nanobind modules by
 `make test` (gpu/cuda/build.mk): `_ploc_native` (Thrust on OpenMP, any CPU) and `_ploc_cuda`
 (nvcc, needs an NVIDIA GPU at run time). This wrapper
-- rejects bad input before any kernel runs, with the spec's messages (`spec.scene.Scene`,
-  `Config`'s own validation), and hands the C++ build one `ploc::Config` converted field by
+- validates the input once per build: the C++ build's first pass checks every box before any
+  other pass runs, and input it refuses goes through the spec's `Scene` for the reference's
+  message naming the first bad primitive (or, for -0.0, the canonical copy to build); it hands
+  the C++ build one `ploc::Config` converted field by
   field from the Python one (`cxx_config`: a field only one side has fails by name) and one
   `ploc::Policy` of speed-only knobs;
 - returns `ploc.reference.spec.result.BuildOutput`, and in debug mode (`record` given) fills the

@@ -90,6 +90,8 @@ def print_report(report: dict, console: Console) -> None:
     if "node_visits" in metrics.get("ray_cost", {}):
         ray = metrics["ray_cost"]
         table.add_row("ray cost", f"{ray['node_visits']:.2f} node visits, {ray['prim_tests']:.2f} triangle tests per ray")
+    elif "skipped" in metrics.get("ray_cost", {}):
+        table.add_row("ray cost", f"not measured: {metrics['ray_cost']['skipped']}")
     if "overall" in metrics.get("window_error", {}):
         table.add_row("window error", f"{100 * metrics['window_error']['overall']:.1f}% of searches")
     if "agree" in metrics.get("embree_agreement", {}):

@@ -11,6 +11,8 @@
 
 PLOC_NAMESPACE_BEGIN
 
+void warm_up() {}  // api.h: the first build makes the device context (and reports a missing device)
+
 std::string unavailable_reason() {
   int count = 0;
   const cudaError_t status = cudaGetDeviceCount(&count);

@@ -7,6 +7,13 @@ PLOC_NAMESPACE_BEGIN
 
 std::string unavailable_reason() { return ""; }
 
+void warm_up() {
+  // libgomp creates its thread pool at the first parallel region and keeps it: an empty region
+  // now takes the thread start-up (about a millisecond, more on a loaded machine) out of the first build.
+#pragma omp parallel
+  { (void)omp_get_thread_num(); }
+}
+
 // Host clock around whole builds (input copy and checks included, as a caller would pay them).
 BenchResult bench(const float* boxes, size_t n, const Config& config, int repeats, const Policy& policy) {
   BenchResult result;

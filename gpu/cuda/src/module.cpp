@@ -233,6 +233,7 @@ NB_MODULE(PLOC_MODULE, m) {
     }
   });
   m.attr("backend") = ploc::backend_name();
+  ploc::warm_up();  // the worker threads start now, not in the first build (api.h)
   bind_config(m);
   m.def("unavailable_reason", &ploc::unavailable_reason,
         "'' when this backend can run here, else why not (e.g. no CUDA device)");

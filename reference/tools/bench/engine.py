@@ -22,7 +22,7 @@ from ploc.reference.tools import embree as embree_api
 from ploc.reference.tools.build import build
 from ploc.reference.spec.bvh import sah_cost
 from ploc.reference.tools.metrics.agreement import agreement
-from ploc.reference.tools.metrics.rays import ray_set
+from ploc.reference.tools.metrics.rays import ray_set, unsuitable
 from ploc.reference.tools.metrics.traversal import backend, ray_cost, trace_rays
 from ploc.reference.tools.metrics.window import window_error
 from ploc.reference.spec.validate import validate
@@ -59,7 +59,7 @@ class SceneContext:
 
 def prepare(scene, settings: Settings) -> SceneContext:
     ctx = SceneContext(scene)
-    if scene.kind != "triangles":
+    if scene.kind != "triangles" or unsuitable(scene.primitives):  # no rays to trace (metrics/rays.py)
         return ctx
     tris = scene.primitives
     ctx.rays = ray_set(tris, settings.rays, settings.seed)

@@ -21,6 +21,22 @@ TAN_HALF_FOV = np.tan(np.radians(24.0))
 SIZES = {"test": (16, 1024), "quick": (32, 4096), "bench": (64, 16384)}
 
 
+# The cameras stand 2.5 bounding-sphere radii from the centre and the traversal works in float32:
+# past this magnitude an eye, a ray parameter or a slab distance overflows, and every "hit" would
+# be an overflow artefact. Such a scene gets no ray metrics, with this reason, instead of numbers.
+FLOAT32_SAFE = 1e36
+
+
+def unsuitable(triangles: np.ndarray) -> str | None:
+    """Why the standard ray set cannot measure this scene in float32, or None."""
+    lo, hi = scene_box(triangles)
+    reach = float(np.max(np.abs(np.concatenate([lo, hi])))) + DISTANCE * float(np.linalg.norm(hi - lo))
+    if reach > FLOAT32_SAFE:
+        return (f"the scene reaches {reach:.3g}: float32 rays from cameras at {DISTANCE} radii would overflow "
+                f"(beyond {FLOAT32_SAFE:.0e})")
+    return None
+
+
 def scene_box(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     pts = np.asarray(triangles, np.float64).reshape(-1, 3)
     return pts.min(axis=0), pts.max(axis=0)

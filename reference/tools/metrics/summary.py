@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from ploc.reference.tools import embree, executions
 from ploc.reference.tools.metrics.agreement import agreement
-from ploc.reference.tools.metrics.rays import ray_set
+from ploc.reference.tools.metrics.rays import ray_set, unsuitable
 from ploc.reference.tools.metrics.sah import PAPER, sah_report
 from ploc.reference.tools.metrics.traversal import ray_cost, trace_rays
 from ploc.reference.tools.metrics.window import window_error
@@ -20,7 +20,10 @@ from ploc.reference.tools.metrics.window import window_error
 
 def tree_metrics(scene, result, rays: str = "quick", window_samples: int = 128) -> dict:
     out = {"sah_cost": sah_report(result.bvh, PAPER)}
-    if scene.kind == "triangles":
+    overflow = unsuitable(scene.primitives) if scene.kind == "triangles" else None
+    if overflow:
+        out["ray_cost"] = out["embree_agreement"] = {"skipped": overflow}
+    elif scene.kind == "triangles":
         origins, directions = ray_set(scene.primitives, rays)
         hits = trace_rays(result.bvh, scene.primitives, origins, directions)
         out["ray_cost"] = dict(ray_cost(hits), ray_set=rays)

@@ -62,6 +62,12 @@ Hits trace_rays(const BvhView& bvh, const float* triangles, size_t triangle_coun
 // first-touch faults). CUDA: std::free. The Python module's numpy arrays end here.
 void give_back_host_memory(void* p, size_t bytes) noexcept;
 
+// Starts what every build needs once per process, so that a first build does not pay for it:
+// native, the OpenMP worker threads; CUDA, nothing (the device context is made by the first
+// build, which is also where a machine without a device says so). The Python module calls it
+// when it is imported; builds work without it.
+void warm_up();
+
 // Which backend this library is ("native" or "cuda"), and whether it can run here: an empty
 // string when it can, else why not (e.g. "no CUDA device: ...").
 const char* backend_name();
