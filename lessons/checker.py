@@ -503,8 +503,7 @@ def main(argv=None) -> int:
         data = dict(result.to_json(), report=result.report())
     except PlocError as e:
         data = {"error": str(e)}
-    from ploc.reference.spec.archive import atomic_path
-
+    from ploc.reference.spec.files import atomic_path
     with atomic_path(Path(args.result)) as tmp:
         tmp.write_text(json.dumps(data))
     return 0

@@ -20,8 +20,7 @@ REFERENCE, YOURS, SELECTED, QUIET = "#1b7837", "#c51b7d", "#2166ac", "#bbbbbb"
 
 
 def save(fig, path: Path) -> Path:
-    from ploc.reference.spec.archive import atomic_path
-
+    from ploc.reference.spec.files import atomic_path
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_path(path) as tmp:

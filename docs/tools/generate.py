@@ -39,8 +39,7 @@ from matplotlib.figure import Figure  # noqa: E402
 import ploc.lessons  # noqa: E402
 from ploc.reference import Config, load_scene
 from ploc.reference import build
-from ploc.reference.spec.archive import atomic_path  # noqa: E402
-
+from ploc.reference.spec.files import atomic_path
 DEFAULT_OUT = ROOT / "docs" / "generated"
 
 

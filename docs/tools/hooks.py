@@ -13,6 +13,10 @@
       <!-- ploc:lessons -->              the table of lessons and exercises (ploc.lessons.LESSONS)
       <!-- ploc:api PACKAGE [LEVEL] -->  a mkdocstrings block for every module of PACKAGE, each
                                          under a heading of LEVEL (default 2: ##)
+      <!-- ploc:stepper NAME -->         the stepper NAME that docs/tools/generate.py drew
+                                         (docs/tools/stepper.py), its frame paths made relative
+                                         to the page, wherever the page sits: a lesson.md read
+                                         on its own shows a comment, not a snippet path
 
   A directive that names a missing file or symbol fails the build (PluginError), so code shown
   in the docs cannot drift from the code the tests run. (Sections of files we own use
@@ -133,7 +137,7 @@ def on_page_markdown(markdown: str, page, config, files, **kwargs) -> str:
     def replace(match: re.Match) -> str:
         name, args, indent = match["name"], match["args"].split(), match["indent"]
         try:
-            text = DIRECTIVES[name](*args)
+            text = stepper_directive(page.file.src_uri, *args) if name == "stepper" else DIRECTIVES[name](*args)
             # Indented (inside an admonition or a collapsed "solution" block): indent every line.
             return "\n".join(indent + line if line else line for line in text.split("\n"))
         except KeyError:
@@ -309,5 +313,24 @@ def api_directive(package: str, level: str = "2") -> str:
     return "\n".join(blocks)
 
 
+# ---------------------------------------------------------------------------------------------
+# ploc:stepper
+
+STEPPERS = ROOT / "docs" / "generated" / "steppers"
+FRAME_PATH = re.compile(r"\]\(generated/steppers/")
+
+
+def stepper_directive(page_uri: str, name: str) -> str:
+    """The snippet of stepper NAME (docs/tools/stepper.py), its frames' paths relative to the page:
+    the `.top.txt` form (paths from docs/) with `../` once per folder the page sits in."""
+    snippet = STEPPERS / f"{name}.top.txt"
+    if not snippet.is_file():
+        raise FileNotFoundError(f"no stepper {name}: {snippet.relative_to(ROOT)} is missing "
+                                "(docs/tools/generate.py draws the steppers)")
+    up = "../" * page_uri.count("/")
+    return FRAME_PATH.sub(f"]({up}generated/steppers/", snippet.read_text().rstrip("\n"))
+
+
 DIRECTIVES = {"source": source_directive, "cli": cli_directive, "executions": executions_directive,
-              "lessons": lessons_directive, "api": api_directive}
+              "lessons": lessons_directive, "api": api_directive,
+              "stepper": stepper_directive}

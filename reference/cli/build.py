@@ -136,7 +136,8 @@ def run_build(args) -> int:
 
 def run_animation(args) -> int:
     """Build frame 0, then refit or rebuild each next frame; one table row per frame."""
-    from ploc.reference.spec.archive import MAX_FRAMES, MAX_PRIMITIVES, check_output_path
+    from ploc.reference.spec.limits import MAX_FRAMES, MAX_PRIMITIVES
+    from ploc.reference.spec.files import check_output_path
     from ploc.reference.tools.refit import build_animation, deformed, load_animation
 
     for option, given in (("--trace", args.trace), ("--explain", args.explain), ("--metrics", args.metrics)):

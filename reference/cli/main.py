@@ -4,7 +4,7 @@ Whatever the input, a user sees one line, never a traceback: bad input (a PlocEr
 from reading or writing) exits 2 with `ploc: error: ...`; running out of memory, or any other
 exception, exits 2 with one line too (set PLOC_TRACEBACK=1 to see the traceback of the latter, a
 bug of ours to report). SIGINT, SIGTERM and SIGHUP unwind the stack like an exception, so every
-temporary output file is removed on the way out (archive.atomic_path), then exit with the shell's
+temporary output file is removed on the way out (files.atomic_path), then exit with the shell's
 128 + signal number (130 for Ctrl-C) after one line `ploc: interrupted (SIGINT)`.
 """
 
@@ -82,8 +82,7 @@ def _safe_streams() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     _safe_streams()
-    from ploc.reference.spec.archive import guarding_inputs, remove_temporaries
-
+    from ploc.reference.spec.files import guarding_inputs, remove_temporaries
     try:
         with _signals_unwind(), guarding_inputs():
             args = parser().parse_args(argv)

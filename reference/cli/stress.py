@@ -68,8 +68,7 @@ def run_stress(args) -> int:
     ok = report.passed(results, files, fuzz, allow_refused=args.allow_refused)
     document["ok"] = ok
     if args.output:
-        from ploc.reference.spec.archive import atomic_path
-
+        from ploc.reference.spec.files import atomic_path
         with atomic_path(args.output) as tmp:
             tmp.write_text(json.dumps(document, indent=1, sort_keys=True))
     if args.json:
@@ -99,8 +98,7 @@ def _run_bench(args) -> int:
         options["triangles"] = args.triangles
     document = module.run(progress=not args.json, **options)
     if args.output:
-        from ploc.reference.spec.archive import atomic_path
-
+        from ploc.reference.spec.files import atomic_path
         with atomic_path(args.output) as tmp:
             tmp.write_text(json.dumps(document, indent=1, sort_keys=True))
     if args.json:

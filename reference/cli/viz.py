@@ -91,8 +91,7 @@ def run_view(args) -> int:
             raise PlocError(f"--step {step} is out of range: {args.trace} has steps 0 .. {count - 1}")
     if args.save:
         stepper = Stepper(trace, views=views, controls=False, step=step, **_options(args))
-        from ploc.reference.spec.archive import atomic_path
-
+        from ploc.reference.spec.files import atomic_path
         with atomic_path(args.save) as tmp:
             stepper.fig.savefig(tmp, dpi=100, format="png")
         print(f"wrote {args.save}  ({stepper.title.splitlines()[0]})")

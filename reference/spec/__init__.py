@@ -8,7 +8,8 @@
     collapse.py    subtree collapsing, sequential and vectorized
     config.py      the one Config, and what each field costs and buys
     bvh.py, result.py  the canonical BVH and what an execution returns
-    trace.py, archive.py  the recorded run and its file format
+    trace.py, archive.py  the recorded run and its file format (a zip of .npy arrays and meta.json)
+    limits.py, files.py   the reading and writing boundary: declared limits, regular files, atomic writes
     validate.py, compare.py  the validator and the first-divergence comparison of two traces
     scene.py       the scene contract: `Scene` and `check_primitives`
     errors.py      the error types every layer raises

@@ -114,7 +114,6 @@ BVH_VERSION = 1
 def save_bvh(path, bvh: Bvh, meta: dict | None = None):
     """Write a BVH file: the canonical arrays plus meta (config, digest, execution)."""
     from ploc.reference.spec.archive import write_archive
-
     meta = dict(meta or {}, format=BVH_FORMAT, version=BVH_VERSION, digest=bvh.digest(),
                 primitives=bvh.primitive_count, nodes=bvh.node_count)
     return write_archive(path, meta, bvh.arrays())

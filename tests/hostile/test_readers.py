@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ploc.reference.spec import archive
+from ploc.reference.spec import archive, files, limits
 from ploc.reference.spec.errors import SceneError, TraceError
 from ploc.reference.tools.scenes import load_scene
 from ploc.reference.tools.stress import hostile
@@ -34,16 +34,16 @@ def test_polygons_are_fans_in_file_order(tmp_path):
 
 def test_every_limit_is_documented_and_named_in_errors():
     text = DOCS.read_text()
-    for limit in archive.LIMITS:
+    for limit in limits.LIMITS:
         assert f"`{limit.name}`" in text, f"{limit.name} is not in {DOCS.name}"
-        assert limit.name in archive.__doc__
+        assert limit.name in limits.__doc__
         with pytest.raises(TraceError, match=re.escape(f"${limit.name}")):
             limit.check(limit.value + 1, "x", "amount")
 
 
 def test_a_limit_is_read_from_the_environment_each_time(monkeypatch):
     monkeypatch.setenv("PLOC_MAX_PRIMITIVES", "2e3")
-    assert archive.MAX_PRIMITIVES.value == 2000
+    assert limits.MAX_PRIMITIVES.value == 2000
     monkeypatch.setenv("PLOC_MAX_PRIMITIVES", "5")
     with pytest.raises(SceneError, match="limit of 5 primitives"):
         load_scene("builtin:teaching")
@@ -61,7 +61,7 @@ def test_an_archive_reads_back_exactly(tmp_path):
 def test_the_temporary_name_fits_any_legal_name(tmp_path):
     for length in (5, 200, 243, 254, 255):
         target = tmp_path / ("n" * (length - 4) + ".bin")
-        with archive.atomic_path(target) as tmp:
+        with files.atomic_path(target) as tmp:
             assert len(tmp.name.encode()) <= 255 and tmp.suffix == ".bin"
             tmp.write_bytes(b"x")
         assert target.read_bytes() == b"x"

@@ -175,6 +175,28 @@ def native_warm(native, module, boxes, config, repeats: int) -> dict:
             "iterations": cxx["iterations"], "sah": sah_cost(out.bvh), "digest": out.bvh.digest()}
 
 
+def use_native(path: str) -> None:
+    """Make `ploc.gpu.cuda.native` the wrapper file at `path` (a before-state to compare with);
+    its C++ module comes from $PLOC_CUDA_MODULES as usual."""
+    import importlib.util
+
+    import ploc.gpu.cuda as package
+
+    spec = importlib.util.spec_from_file_location("ploc.gpu.cuda.native", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["ploc.gpu.cuda.native"] = module
+    spec.loader.exec_module(module)
+    package.native = module
+
+
+def cli_child(argv: list[str]) -> None:
+    """`ploc ARGV...` in this process, with the wrapper of --native-py (the before-state's CLI)."""
+    from ploc.reference.cli.main import main as ploc_main
+
+    sys.argv = ["ploc", *argv]
+    ploc_main()
+
+
 def cold_child(path: str, leaves: str) -> None:
     """One build in this fresh process, as `ploc build` runs it; prints a JSON line."""
     from ploc.reference import build
@@ -188,15 +210,17 @@ def cold_child(path: str, leaves: str) -> None:
     print(json.dumps({"build_ms": result.build_seconds * 1e3, "stages_ms": stages}))
 
 
-def native_cold(path: Path, leaves: str, runs: int) -> dict:
+def native_cold(path: Path, leaves: str, runs: int, native_py: str | None) -> dict:
     stage_runs, cli = [], []
     python = sys.executable
+    wrapper = ["--native-py", native_py] if native_py else []
+    ploc = [python, __file__, *wrapper, "--cli-child"] if native_py else [str(Path(python).parent / "ploc")]
     for _ in range(runs):
-        out = subprocess.run([python, __file__, "--cold-child", str(path), "--leaves", leaves],
+        out = subprocess.run([python, __file__, *wrapper, "--cold-child", str(path), "--leaves", leaves],
                              capture_output=True, text=True, check=True)
         stage_runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
-        out = subprocess.run([str(Path(python).parent / "ploc"), "build", str(path), "--impl", "native",
-                              "--leaves", leaves, "--json", "--no-metrics"], capture_output=True, text=True, check=True)
+        out = subprocess.run([*ploc, "build", str(path), "--impl", "native", "--leaves", leaves, "--json",
+                              "--no-metrics"], capture_output=True, text=True, check=True)
         cli.append(json.loads(out.stdout)["build_seconds"] * 1e3)
     keys = stage_runs[0]["stages_ms"]
     return {"stages_ms": {k: statistics.median(r["stages_ms"][k] for r in stage_runs) for k in keys},
@@ -303,9 +327,21 @@ def main() -> None:
     parser.add_argument("--no-embree", action="store_true")
     parser.add_argument("--json", type=Path, default=REPO / "out" / "native_profile.json")
     parser.add_argument("--markdown", type=Path, default=REPO / "out" / "native_profile.md")
+    parser.add_argument("--native-py", help="profile this copy of gpu/cuda/native.py (a before-state), with the "
+                                            "C++ module of --modules")
+    parser.add_argument("--modules", help="folder of the _ploc_native module to profile ($PLOC_CUDA_MODULES)")
     parser.add_argument("--cold-child", help=argparse.SUPPRESS)
+    parser.add_argument("--cli-child", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
     parser.add_argument("--leaves", default="1", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.modules:
+        os.environ["PLOC_CUDA_MODULES"] = str(Path(args.modules).resolve())
+    if args.native_py:
+        args.native_py = str(Path(args.native_py).resolve())
+        use_native(args.native_py)
+    if args.cli_child is not None:
+        cli_child(args.cli_child)
+        return
     if args.cold_child:
         cold_child(args.cold_child, args.leaves)
         return
@@ -316,7 +352,9 @@ def main() -> None:
 
     module = native.native_module()
     folder = shared_scenes_dir()
-    report = {"machine_before": machine(), "date": time.strftime("%Y-%m-%d %H:%M"), "scenes": {}}
+    report = {"machine_before": machine(), "date": time.strftime("%Y-%m-%d %H:%M"), "scenes": {},
+              "native_py": args.native_py or str(Path(native.__file__).resolve()),
+              "modules": str(native.native_module().__file__)}
     report["bandwidth_gbs"] = copy_bandwidth_gbs()
     report["vector_gops"] = vector_gops()
     print(f"copy bandwidth {report['bandwidth_gbs']:.1f} GB/s, nominal {report['vector_gops']:.0f} Gop/s", flush=True)
@@ -338,7 +376,7 @@ def main() -> None:
             for tree, leaves in (("binary", "1"), ("adaptive", "adaptive")):
                 config = Config(leaves=leaves)
                 warm = native_warm(native, module, boxes, config, args.repeats)
-                entry["native"][tree] = {"warm": warm, "cold": native_cold(path, leaves, args.cold_runs)}
+                entry["native"][tree] = {"warm": warm, "cold": native_cold(path, leaves, args.cold_runs, args.native_py)}
                 model = stage_model(n, warm["batch_begin"], config.radius, policy.search_tile, leaves != "1")
                 entry["model"][tree] = model
                 print(f"{name} {tree}: C++ {warm['cxx_build_ms']:.2f} ms, build() {warm['build_ms']:.2f} ms, cold CLI "

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ploc.reference.spec.archive import MAX_PRIMITIVES
+from ploc.reference.spec.limits import MAX_PRIMITIVES
 from ploc.reference.spec.errors import SceneError
 
 BOM = b"\xef\xbb\xbf"
