@@ -173,7 +173,6 @@ def _ranking(ax, p: dict):
 def draw_traces(reference, mine, divergence, path: Path, title: str) -> Path:
     """The two runs at the first divergence, drawn by ploc.viz side by side."""
     from ploc.viz.steps import Step
-    from ploc.viz.views import draw
 
     step = divergence.step
     view, cluster = {"search": ("window", divergence.index), "merge": ("merges", None),
@@ -186,12 +185,26 @@ def draw_traces(reference, mine, divergence, path: Path, title: str) -> Path:
     axs = fig.subplots(1, 2)
     for ax, trace, label in ((axs[0], reference, "reference"), (axs[1], mine, "yours")):
         options = {"cluster": cluster} if cluster is not None else {}
-        for name in (view, "candidates", "scene"):  # the strip first; a simpler view if it cannot draw this run
-            try:
-                draw(ax, trace, name, Step(kind, k if kind != "collapse" else None), **options)
-                break
-            except (IndexError, ValueError, KeyError):
-                ax.clear()
-        ax.set_title(label, fontsize=10, color=REFERENCE if label == "reference" else YOURS)
+        shown = _panel(ax, trace, view, Step(kind, k if kind != "collapse" else None), options)
+        note = "" if shown == view else f" (the {view} view could not draw this run: the scene instead)"
+        view_title = ax.get_title()  # the view's own (e.g. "slot 21 → nearest neighbour 25, OUTSIDE its window")
+        ax.set_title(f"{label}{note}" + (f"\n{view_title}" if view_title else ""), fontsize=9,
+                     color=REFERENCE if label == "reference" else YOURS)
     fig.suptitle(_wrap(title, 150), fontsize=9)
     return save(fig, path)
+
+
+def _panel(ax, trace, view: str, step, options: dict) -> str:
+    """Draw `view` of one run; the scene if that view cannot draw it (said in the panel's title).
+    Returns the view drawn. The window strip draws a wrong search too (a nearest neighbour outside
+    its window is an arc marked "outside the window", ploc.viz.window), so a search divergence
+    shows the strip for both runs."""
+    from ploc.viz.views import draw
+
+    try:
+        draw(ax, trace, view, step, **options)
+        return view
+    except (IndexError, ValueError, KeyError):
+        ax.clear()
+        draw(ax, trace, "scene", step)
+        return "scene"

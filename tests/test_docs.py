@@ -180,7 +180,11 @@ def test_every_page_loads_cleanly_in_chromium(site, server, browser):
     page.on("response", lambda r: problems.append(f"HTTP {r.status}: {r.url}") if r.status >= 400 else None)
     for path in built_pages(site):
         page.goto(server + path, wait_until="load")
+        # A stepper's later frames are hidden and lazy: a reader's browser fetches them when they
+        # show. Make them eager here so every frame is fetched and decoded, and checked like any image.
+        page.eval_on_selector_all("img[loading=lazy]", "els => els.forEach(e => { e.loading = 'eager'; })")
         page.wait_for_load_state("networkidle")
+        page.wait_for_function("() => [...document.images].every(e => e.complete)", timeout=20_000)
         images = page.eval_on_selector_all(
             "img", "els => els.map(e => [e.getAttribute('src'), e.complete, e.naturalWidth])")
         for src, complete, width in images:
@@ -349,10 +353,26 @@ def page_sources() -> list[tuple[Path, str]]:
     return rows
 
 
+STEPPER = re.compile(r"^[ \t]*<!-- ploc:stepper (?P<name>\S+) -->$", re.MULTILINE)
+STEPPERS = ROOT / "docs" / "generated" / "steppers"
+
+
+def with_steppers(text: str, url: str) -> str:
+    """A page's source with each `<!-- ploc:stepper NAME -->` replaced by the snippet the docs build
+    step wrote (docs/generated/steppers/NAME.top.txt, paths from docs/), its frames' paths made
+    relative to the page's URL, as the site must show them (docs/tools/hooks.py)."""
+    def snippet(m: re.Match) -> str:
+        path = STEPPERS / f"{m['name']}.top.txt"
+        assert path.is_file(), f"{url}: ploc:stepper {m['name']}: {path.relative_to(ROOT)} was not written"
+        return path.read_text().replace("](generated/steppers/", "](" + "../" * url.count("/") + "generated/steppers/")
+
+    return STEPPER.sub(snippet, text)
+
+
 def test_every_image_a_page_shows_is_in_the_site(site):
     missing = []
     for source, url in page_sources():
-        for m in IMAGE.finditer(source.read_text()):
+        for m in IMAGE.finditer(with_steppers(source.read_text(), url)):
             src = m["src"]
             if urlparse(src).scheme:
                 continue
@@ -387,16 +407,35 @@ def test_captions_agree_with_their_alt_text():
     assert not wrong, "\n".join(wrong)
 
 
-def test_captions_agree_with_the_runs_that_made_the_figures():
-    """Numbers a caption states about a generated figure, read back from what made the figure."""
-    generate = (ROOT / "docs" / "tools" / "generate.py").read_text()
-    ties = re.search(r'ties-copies[^\n]*\n[^\n]*builtin:copies:n=(\d+)', generate)
-    assert ties, "docs/tools/generate.py no longer makes ties-copies from builtin:copies:n=N; update this test"
-    lesson7 = (ROOT / "lessons" / "07_robustness_and_ties" / "lesson.md").read_text()
-    for alt, near, src in figure_captions(lesson7):
-        if "ties-copies" in src:
-            stated = {n for n, w in COUNTED.findall(alt + " " + near) if w == "copies"}
-            assert stated == {ties[1]}, f"lesson 7's ties figure is of {ties[1]} copies; its text says {sorted(stated)}"
+def test_captions_agree_with_the_runs_that_made_the_figures(site):
+    """Numbers a caption states about a generated figure, read back from what made the figure: a
+    stepper's own caption and its first frame's label (the trace's iteration count, "(of N)"),
+    against the two paragraphs of the page just before it."""
+    checked = 0
+    for source, url in page_sources():
+        text = source.read_text()
+        for m in STEPPER.finditer(text):
+            snippet = (STEPPERS / f"{m['name']}.top.txt").read_text()
+            caption = re.search(r'ploc-stepper-caption">([^<]*)<', snippet)
+            caption = caption[1] if caption else ""
+            frames = [alt for alt, _ in re.findall(r"!\[((?:[^\]\\]|\\.)*)\]\(([^)]+)\)", snippet)]
+            near = " ".join([b.strip() for b in re.split(r"\n\s*\n", text[:m.start()])][-2:])
+            where = f"{source.relative_to(ROOT)}: stepper {m['name']}"
+            for number, noun in COUNTED.findall(caption):
+                said = {n for n, w in COUNTED.findall(near) if w == noun}
+                assert not said or said == {number}, f"{where} is of {number} {noun}; the text says {sorted(said)}"
+                checked += bool(said)
+            total = re.search(r"\(of (\d+)\)", frames[0]) if frames else None
+            said = set(re.findall(r"\b(\d+) iterations\b", near))
+            if total and said:
+                assert said == {total[1]}, f"{where}: the run took {total[1]} iterations; the text says {sorted(said)}"
+                checked += 1
+            radius = re.search(r"r = (\d+)", caption)
+            said = set(re.findall(r"\br = (\d+)", near))
+            if radius and said:
+                assert said == {radius[1]}, f"{where}: the run has r = {radius[1]}; the text says r = {sorted(said)}"
+    # Lesson 7's two steppers: 12 copies, 11 iterations (paper), 4 (robust): each number checked.
+    assert checked >= 4, f"only {checked} stepper numbers checked: the ties steppers' text lost its numbers?"
     # Lesson 4's table and its figure: the caption names the slots the table prints.
     lesson4 = (ROOT / "lessons" / "04_the_ploc_loop" / "lesson.md").read_text()
     import contextlib

@@ -37,24 +37,70 @@ EXERCISES = [x for x in LESSONS if x.exercise]
 WRONG = LESSONS_ROOT / "solutions" / "wrong"
 
 # Every deliberately wrong solution, and what the checker must say about it first: the boundary
-# case that catches it (its rule) and the learner's value beside the reference's.
+# case that catches it (its rule) and the learner's value beside the reference's. The values are
+# worked out here from the rules and the probes' inputs (lessons/boundaries.py), not copied from a
+# run: float32 bits by struct, keys by the packing the lesson states, rankings by the rule.
+
+
+def f32_bits(x: float) -> int:
+    import struct
+
+    return struct.unpack("<I", struct.pack("<f", x))[0]
+
+
+def key_hex(k: int) -> str:
+    """A 64-bit key as the checker prints it: high and low 32 bits."""
+    return f"0x{k >> 32:08x}_{k & 0xFFFFFFFF:08x}"
+
+
+def robust_ranking(i: int, n: int, r: int, parity_at_every_offset: bool = True) -> list[int]:
+    """The robust rule by hand (lesson 7): the smaller offset first; at an equal offset an even i
+    prefers j = i + o, an odd i j = i - o (or, the wrong variant, that only at offset 1 and the
+    lower slot above it)."""
+    window = [j for j in range(max(0, i - r), min(n, i + r + 1)) if j != i]
+    ahead = lambda j: (j > i) == (i % 2 == 0) if parity_at_every_offset or abs(j - i) == 1 else j < i  # noqa: E731
+    return sorted(window, key=lambda j: (abs(j - i), not ahead(j)))
+
+
+ONE = np.float32(1.0)
+NEXT = np.nextafter(ONE, np.float32(2))                 # 1 + 2^-23, the float32 just above 1.0
+BELOW_FOUR = np.nextafter(np.float32(4), np.float32(0))  # 4 - 2^-22, one float32 step below 4.0
+assert float(NEXT) == 1 + 2 ** -23 and float(BELOW_FOUR) == 4 - 2 ** -22
+TIE_MAX = 2 ** 32 - 1
+# The search probe "n = 2": unit boxes at x = 0 and x = 5, y in [0, 1], z = 0 (a flat row); their
+# union is 6 x 1 x 0, so d = 2 (6·1 + 1·0 + 0·6) = 12.
+D_ROW = 2 * (6 * 1 + 1 * 0 + 0 * 6)
+# The compaction probe "n = 2": clusters [100, 102], nn [1, 0], the first new id 20: the lower slot
+# creates node 20, the upper slot empties, so the next array is [20]; forgetting new_node keeps 100.
+# The pack_key boundary (1.0, 2^32 - 1) < (nextafter(1.0), 0), as a tie code in the high half
+# (key = tie << 32 | bits(d)) and as a distance shifted by 31 (bits(d) << 31 | tie) would pack it:
+TIE_HIGH = (TIE_MAX << 32 | f32_bits(ONE), 0 << 32 | f32_bits(NEXT))
+OVERLAP = (f32_bits(ONE) << 31 | TIE_MAX, f32_bits(NEXT) << 31 | 0)
 WRONG_VARIANTS = {
     "02_upper_slot_merges.py": ("n = 2: the one pair; only the lower slot creates the node", "reference: True", "yours:     False"),
-    "03_window_one_short.py": ("n = 2: the only other slot", "reference: (j = 1, d = 12.0 (bits 0x41400000))",
+    "03_window_one_short.py": ("n = 2: the only other slot",
+                               f"reference: (j = 1, d = {float(D_ROW)} (bits 0x{f32_bits(D_ROW):08x}))",
                                "at line 14 (return best_j, best_key[0])"),
     "04_forgets_new_node.py": ("n = 2: one pair", "next_clusters = [20]", "yours:     next_position = [0, -1], next_clusters = [100]"),
-    "05_other_evaluation_order.py": ("one float32 step below the leaf cost", "cost_interior = 3.999999761581421 (bits 0x407fffff)",
-                                     "cost_interior = 4.0 (bits 0x40800000)"),
-    "05_tie_collapses.py": ("an exact cost tie, adaptive", "collapsible = False", "collapsible = True"),
-    "06_tie_code_high.py": ("(1.0, 4294967295) < (1.0000001192092896, 0)", "first key < second key",
-                            "0xffffffff_3f800000 > 0x00000000_3f800001"),
-    "06_tie_code_overlaps_distance.py": ("(1.0, 4294967295) < (1.0000001192092896, 0)", "first key < second key",
-                       "0x1fc00000_ffffffff > 0x1fc00000_80000000"),
-    "07_parity_swapped.py": ("cluster 1 (odd, at the lower end", "candidates best first: 0, 2, 3, 4, 5",
+    "05_other_evaluation_order.py": ("one float32 step below the leaf cost",
+                                     f"cost_interior = {float(BELOW_FOUR)!r} (bits 0x{f32_bits(BELOW_FOUR):08x})",
+                                     f"cost_interior = 4.0 (bits 0x{f32_bits(4.0):08x})"),
+    "05_tie_collapses.py": ("an exact cost tie, adaptive", "collapsible = False", "collapsible = True"),  # strict <
+    "06_tie_code_high.py": (f"(1.0, {TIE_MAX}) < ({float(NEXT)!r}, 0)", "first key < second key",
+                            f"{key_hex(TIE_HIGH[0])} > {key_hex(TIE_HIGH[1])}"),
+    "06_tie_code_overlaps_distance.py": (f"(1.0, {TIE_MAX}) < ({float(NEXT)!r}, 0)", "first key < second key",
+                                         f"{key_hex(OVERLAP[0])} > {key_hex(OVERLAP[1])}"),
+    # The tie_key probe: an array of 10 slots, r = 4. Swapped parity: odd cluster 1 prefers 2 over 0,
+    # so its keys are (offset 1, not preferred = 1) for 0 and (1, 0) for 2.
+    "07_parity_swapped.py": ("cluster 1 (odd, at the lower end",
+                             "candidates best first: " + ", ".join(map(str, robust_ranking(1, 10, 4))),
                              "keys: 0: (1, 1), 2: (1, 0)"),
-    "07_parity_too_narrow.py": ("cluster 2 (even", "candidates best first: 3, 1, 4, 0, 5, 6",
-                                      "candidates best first: 3, 1, 0, 4, 5, 6"),
+    "07_parity_too_narrow.py": ("cluster 2 (even",
+                                "candidates best first: " + ", ".join(map(str, robust_ranking(2, 10, 4))),
+                                "candidates best first: " + ", ".join(map(str, robust_ranking(2, 10, 4, False)))),
 }
+assert robust_ranking(1, 10, 4) == [0, 2, 3, 4, 5] and robust_ranking(2, 10, 4, False) == [3, 1, 0, 4, 5, 6]
+assert key_hex(OVERLAP[0]) == "0x1fc00000_ffffffff", "bits(1.0) = 0x3f800000; << 31 is 0x1fc00000_00000000"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -232,14 +278,46 @@ def test_checker_fails_each_wrong_variant_and_shows_both_values(name, tmp_path):
         assert im.size[0] >= 600 and len(im.convert("RGB").getcolors(1 << 20) or ()) > 10
 
 
+def teaching_iteration_0(radius: int = 3):
+    """Iteration 0 of builtin:teaching worked out here, not read from a trace: each slot's nearest
+    neighbour by brute force over its window (numpy float32, the union's surface area in input
+    coordinates: the normalised frame is a power-of-two scale, exact in float32, so the argmin is
+    the same), ties by the robust rule; then the mutual pairs and, by the prefix scan of lesson 4,
+    their new ids. Only the Morton order is taken from the reference (lesson 3's sort)."""
+    scene = load_scene("builtin:teaching")
+    order = build(scene, Config(radius=radius), impl="vectorized", record=True).trace.arrays["sort/order"]
+    boxes = scene.boxes[order].astype(np.float32)
+    n = len(boxes)
+
+    def union_area(i: int, j: int) -> np.float32:
+        e = np.maximum(boxes[i, 1], boxes[j, 1]) - np.minimum(boxes[i, 0], boxes[j, 0])  # x, y, z extents
+        return np.float32(2) * ((e[0] * e[1] + e[1] * e[2]) + e[2] * e[0])
+
+    def nn(i: int, r: int) -> int:
+        js = [j for j in range(max(0, i - r), min(n, i + r + 1)) if j != i]
+        return min(js, key=lambda j: (union_area(i, j), abs(j - i), (j > i) != (i % 2 == 0)))
+
+    nns = [nn(i, radius) for i in range(n)]
+    lower = [i for i in range(n) if nns[nns[i]] == i and i < nns[i]]
+    # N leaves take ids N-1 .. 2N-2, so N-1 interior ids are free, counting down from N-2 to the
+    # root 0; this iteration's m merges take the top m of them, N-1-m .. N-2, in slot order.
+    first_id = (n - 1) - len(lower)
+    return nns, lower, first_id, nn
+
+
 def test_checker_names_the_first_differing_cluster_in_the_pipeline():
     """The pipeline runs still name the first differing iteration, step and cluster (or node)."""
-    cases = {2: ("builtin:teaching", "first differing cluster: iteration 0, step merge, cluster 3: new_node is 29 "
-                                     "in the reference, -1 in yours"),
-             3: ("builtin:teaching", "first differing cluster: iteration 0, step search, cluster 21: nn is 24 in the "
-                                     "reference, 22 in yours"),
-             7: ("builtin:copies:n=33", "first differing cluster: iteration 0, step search, cluster 1: nn is 0 in the "
-                                        "reference, 2 in yours")}
+    nns, lower, first_id, nn = teaching_iteration_0()
+    assert (lower[0], first_id) == (3, 29) and (nns[21], nn(21, 2)) == (24, 22)
+    copies_nn = robust_ranking(1, 33, 4)[0]  # 33 equal copies, r = 4: only the tie rule decides
+    swapped_nn = 2  # the swapped parity: odd slot 1 prefers 1 + 1
+    cases = {2: ("builtin:teaching", f"first differing cluster: iteration 0, step merge, cluster {lower[0]}: "
+                                     f"new_node is {first_id} in the reference, -1 in yours"),
+             # the window one short on each side: r - 1 = 2
+             3: ("builtin:teaching", f"first differing cluster: iteration 0, step search, cluster 21: nn is {nns[21]} "
+                                     f"in the reference, {nn(21, 2)} in yours"),
+             7: ("builtin:copies:n=33", f"first differing cluster: iteration 0, step search, cluster 1: nn is "
+                                        f"{copies_nn} in the reference, {swapped_nn} in yours")}
     for number, (scene, expected) in cases.items():
         (wrong,) = [WRONG / n for n in WRONG_VARIANTS if n.startswith(f"{number:02d}_") and "too_narrow" not in n]
         result = check(number, wrong, figure=False)
@@ -249,7 +327,7 @@ def test_checker_names_the_first_differing_cluster_in_the_pipeline():
     assert "iteration 0, cluster 3: next_position sends slot 3 to position 3" in result.report()
 
 
-def test_a_pipeline_divergence_is_drawn_side_by_side(tmp_path):
+def test_a_pipeline_divergence_is_drawn_side_by_side(tmp_path, monkeypatch):
     """A step right on every boundary but wrong in a scene: the picture is the two runs, from ploc.viz."""
     mine = tmp_path / "radius_plus_one.py"
     mine.write_text("from ploc.reference.spec.sequential import distance, tie_key\n\n"
@@ -261,9 +339,19 @@ def test_a_pipeline_divergence_is_drawn_side_by_side(tmp_path):
                     "    window = [j for j in range(max(0, i - radius), min(len(boxes), i + radius + 1)) if j != i]\n"
                     "    j = min(window, key=lambda j: (distance(boxes[i], boxes[j]), tie_key(i, j, ties)))\n"
                     "    return j, distance(boxes[i], boxes[j])\n")
+    from ploc.lessons import checker_figure
+
+    panels = []
+    draw_panel = checker_figure._panel
+    monkeypatch.setattr(checker_figure, "_panel", lambda ax, trace, view, step, options: panels.append(
+        (view, draw_panel(ax, trace, view, step, options), ax.get_title())) or panels[-1][1])
     result = check(3, mine, figure=tmp_path / "runs.png")
     assert not result.boundary and not result.matches, result.report()
     assert result.figure == str(tmp_path / "runs.png") and (tmp_path / "runs.png").stat().st_size > 10_000
+    # Both runs as the window strip (yours used to fall back to a simpler view: its nn lies one slot
+    # past the window, which the strip now draws as an arc marked "outside its window").
+    assert [(asked, shown) for asked, shown, _ in panels] == [("window", "window")] * 2, panels
+    assert "OUTSIDE its window" in panels[1][2] and "OUTSIDE" not in panels[0][2], panels
 
 
 def test_an_infinite_loop_stops_with_a_clear_message(tmp_path):
@@ -420,11 +508,15 @@ def test_claims_of_lesson_3():
 
 
 def test_claims_of_lesson_4():
+    """The page's reading of iteration 0 ("slot 3 picked 4 ... creates node 29, the first id of
+    this iteration's ten merges"), worked out independently, and the reference's trace agrees."""
+    nns, lower, first_id, _ = teaching_iteration_0()
+    assert (nns[1], nns[3], nns[4]) == (3, 4, 3) and (lower[0], first_id, len(lower)) == (3, 29, 10)
     trace = build(load_scene("builtin:teaching"), Config(radius=3), impl="sequential", record=True).trace
     it = trace.iteration(0)
-    assert (it["nn"][1], it["nn"][3], it["nn"][4]) == (3, 4, 3)
-    assert it["new_node"][3] == 29 and it["next_position"][4] == -1
-    assert int(np.count_nonzero(it["new_node"] >= 0)) == 10
+    assert it["nn"].tolist() == nns
+    assert it["new_node"][3] == first_id and it["next_position"][4] == -1
+    assert np.flatnonzero(it["new_node"] >= 0).tolist() == lower
 
 
 def test_claims_of_lesson_5():
@@ -448,8 +540,12 @@ def test_claims_of_lesson_7():
     code = lessons.load_code(7)
     for n, paper, robust in code.iterations_per_rule():
         assert paper == n - 1 and robust == int(np.log2(n)), (n, paper, robust)
-    assert code.first_iteration(8, "paper").tolist() == [1, 0, 0, 0, 0, 1, 2, 3]
-    assert code.first_iteration(8, "robust").tolist() == [1, 0, 3, 2, 5, 4, 7, 6]
+    # 8 copies, r = 4, every distance equal. paper: the lowest slot of the window, i.e. max(0, i - 4),
+    # or slot 1 for slot 0 itself. robust: the first of the hand ranking (offset 1, parity).
+    paper = [max(0, i - 4) if i != 0 else 1 for i in range(8)]
+    assert paper == [1, 0, 0, 0, 0, 1, 2, 3] and code.first_iteration(8, "paper").tolist() == paper
+    robust = [robust_ranking(i, 8, 4)[0] for i in range(8)]
+    assert robust == [1, 0, 3, 2, 5, 4, 7, 6] and code.first_iteration(8, "robust").tolist() == robust
     assert all(topology and boxes for _, topology, boxes in code.same_tree_when_scaled("builtin:teaching"))
     raw = code.raw_areas()
     assert raw["huge, extent 3e38"][0] == np.inf and raw["tiny, extent 1e-30"][0] == 0.0

@@ -83,6 +83,29 @@ def test_coincident_copies_are_separate_slots():
     assert drawn["mutual"] == [0], "the paper rule: only the lowest pair is mutual"
 
 
+def test_a_nearest_neighbour_outside_the_window_is_drawn_and_marked(teaching):
+    """A learner's wrong search (a window one slot too wide) records nn(i) = i + r + 1: the strip
+    must draw that arc, dashed and labelled, rather than fail (it raised IndexError before)."""
+    from dataclasses import replace
+
+    r = teaching.config.radius
+    arrays = dict(teaching.arrays)
+    nn = arrays["iterations/nn"].copy()
+    a = int(arrays["iterations/offsets"][0])
+    i = 21
+    nn[a + i] = i + r + 1  # iteration 0 begins at offset a; slot i's nn one past its window
+    arrays["iterations/nn"] = nn
+    wrong = replace(teaching, arrays=arrays)
+    ax, drawn = draw("window", wrong, Step("nearest_neighbours", 0), cluster=i)
+    assert drawn["nn"] == i + r + 1 and drawn["bracket"] == (i - r, i + r)
+    assert drawn["outside"] == [(i, i + r + 1)], "the one arc past the window, and only it"
+    assert (i, i + r + 1) in drawn["arcs"]
+    assert any(t.get_text() == f"{i} → {i + r + 1}: outside the window" for t in ax.texts)
+    assert "OUTSIDE its window" in ax.get_title() or any("OUTSIDE its window" in t.get_text() for t in ax.texts)
+    _, right = draw("window", teaching, Step("nearest_neighbours", 0), cluster=i)
+    assert right["outside"] == [], "a correct search has every nn inside its window"
+
+
 def test_a_long_array_shows_a_window_of_slots_around_the_cluster():
     trace = cached_build("builtin:city", "vectorized", 14, "robust", "1").trace
     c = len(trace.iteration(0)["clusters"])

@@ -11,7 +11,10 @@ top down:
       ╰──╯    ╰─────→                     arcs i → nn(i); a mutual pair (nn(nn(i)) = i) is one red arc
 
 Coincident copies (lesson 7) are many slots with equal distances, so the strip shows what the
-scene cannot: which copy picks which. A long array shows `MAX_SLOTS` slots around the selected
+scene cannot: which copy picks which. A nearest neighbour farther than r slots away cannot come
+from a correct search, but a learner's wrong run records one (lessons/checker.py draws it): its
+arc is drawn anyway, dashed, deeper than any legal arc and marked "outside the window", since
+that is the mistake to see. A long array shows `MAX_SLOTS` slots around the selected
 cluster, with the rest elided. The nearest neighbours, distances and mutual pairs are the
 trace's (tracedata), never recomputed, except the candidates' distances, which use the
 reference's own formula (TraceData.distances) so the nearest one is bit-equal to the trace's.
@@ -34,6 +37,7 @@ BRACKET_Y = 3.05
 BARS = (1.2, 2.75)   # bottom and top of the distance bars
 CELL = (0.0, 1.0)
 ARC_TOP = -0.42      # arcs hang below the slot numbers
+OUTSIDE = "#e6550d"  # an arc to a nearest neighbour outside the window (only a wrong search draws one)
 
 
 def default_cluster(trace, k: int) -> int:
@@ -75,8 +79,9 @@ def selected(trace, k: int, cluster) -> int:
 def draw_window(ax, trace, step_or_iteration=0, cluster: int | None = None, max_slots: int = MAX_SLOTS) -> dict:
     """The array strip at the step's iteration, around `cluster` (a slot; default the middle one).
     Returns {"view", "step", "cluster", "shown", "bracket", "candidates", "distances", "nn",
-    "arcs", "mutual", "clipped"}: `bracket` = (first, last) slot of the window, `arcs` the (i, nn(i))
-    drawn, `mutual` the lower slots of the mutual pairs drawn."""
+    "arcs", "mutual", "outside", "clipped"}: `bracket` = (first, last) slot of the window, `arcs`
+    the (i, nn(i)) drawn, `mutual` the lower slots of the mutual pairs drawn, `outside` the arcs
+    drawn whose nn(i) lies more than r slots from i (a wrong run's; a correct one has none)."""
     from matplotlib.patches import Arc, Rectangle
 
     step = as_step(step_or_iteration, NEAREST_NEIGHBOURS)
@@ -84,7 +89,7 @@ def draw_window(ax, trace, step_or_iteration=0, cluster: int | None = None, max_
     if k is None:
         style.message(ax, "one primitive: no cluster array to search")
         return {"view": "window", "step": str(step), "cluster": None, "shown": (0, 1), "bracket": (0, 0),
-                "candidates": 0, "arcs": [], "mutual": []}
+                "candidates": 0, "arcs": [], "mutual": [], "outside": []}
     d = data(trace)
     ids = d.clusters(k)
     it = trace.iteration(k)
@@ -99,9 +104,12 @@ def draw_window(ax, trace, step_or_iteration=0, cluster: int | None = None, max_
     in_pair = np.zeros(c, bool)
     in_pair[mutual] = in_pair[nn[mutual]] = True
     width = e - s
+    far = np.abs(nn - np.arange(c)) > r  # nn(j) outside j's window: only a wrong search does this
+    i_outside = bool(far[i])
 
     ax.set_xlim(s - 0.3, e + 0.3)
-    depth = 0.55 + 0.32 * min(r, width)  # the deepest arc, for |offset| = r
+    wrong = bool(far[s:e].any())
+    depth = 0.55 + 0.32 * min(r + wrong, width) + 0.3 * wrong  # the deepest arc (|offset| = r, or past it)
     ax.set_ylim(ARC_TOP - depth - 0.25, BRACKET_Y + 0.75)
     ax.set_axis_off()
     fig = ax.get_figure()
@@ -137,10 +145,13 @@ def draw_window(ax, trace, step_or_iteration=0, cluster: int | None = None, max_
         for j, h, colour in zip(js, heights, colours):
             if s <= j < e:
                 ax.add_patch(Rectangle((j + 0.2, BARS[0]), 0.6, h, facecolor=colour, edgecolor="none", zorder=2))
-        if s <= nn[i] < e:
+        if s <= nn[i] < e and nearest.any():
             h = float(heights[nearest][0])
             ax.text(nn[i] + 0.5, BARS[0] + h + 0.05, "nn", ha="center", va="bottom", fontsize=6.5,
                     color=style.PARTNER, zorder=3)
+    if i_outside and s <= nn[i] < e:  # no bar to mark: say where the nn is and that it is outside
+        ax.text(nn[i] + 0.5, BARS[0] + 0.05, "nn\noutside\nthe\nwindow", ha="center", va="bottom", fontsize=6,
+                color=OUTSIDE, zorder=3)
         ax.text(bl - 0.15 if bl > s else bh + 1.15, (BARS[0] + BARS[1]) / 2, "d(i, j)\nlog",
                 ha="right" if bl > s else "left", va="center", fontsize=6.5, color="#555555")
 
@@ -168,7 +179,8 @@ def draw_window(ax, trace, step_or_iteration=0, cluster: int | None = None, max_
         ax.text(e + 0.15, 0.5, f"{c - e} more …", ha="left", va="center", fontsize=6.5, color="#555555")
 
     # Arcs i → nn(i) below the strip: one red arc per mutual pair, grey arcs with an arrowhead else.
-    arcs, mutual_drawn = [], []
+    # An arc to a nn outside the window is dashed, one level deeper than any legal arc, and marked.
+    arcs, mutual_drawn, outside = [], [], []
     for j in range(s, e):
         target = int(nn[j])
         if target < 0 or not s <= target < e:
@@ -178,26 +190,35 @@ def draw_window(ax, trace, step_or_iteration=0, cluster: int | None = None, max_
             continue  # drawn once, from its lower slot
         arcs.append((j, target))
         span = abs(target - j)
-        h = 2 * (0.25 + 0.32 * min(span, r))
+        h = 2 * (0.25 + 0.32 * min(span, r + far[j]))
         chosen = j == i or target == i and is_pair
-        colour = style.PARTNER if is_pair else (style.CHOSEN if j == i else style.ARROW)
+        colour = OUTSIDE if far[j] else style.PARTNER if is_pair else (style.CHOSEN if j == i else style.ARROW)
         ax.add_patch(Arc(((j + target) / 2 + 0.5, ARC_TOP), span, h, theta1=180, theta2=360, color=colour,
-                         linewidth=2.4 if chosen else (1.8 if is_pair else 1.0), zorder=2))
+                         linewidth=2.4 if chosen else (1.8 if is_pair or far[j] else 1.0), zorder=2,
+                         linestyle=(0, (3, 2)) if far[j] else "-"))
+        if far[j]:
+            outside.append((j, target))
+            ax.text((j + target) / 2 + 0.5, ARC_TOP - h / 2 - 0.05, f"{j} → {target}: outside the window",
+                    ha="center", va="top", fontsize=6, color=OUTSIDE, zorder=3)
         if is_pair:
             mutual_drawn.append(j)
         else:  # the arrowhead: a tick pointing up into the target slot
             ax.plot([target + 0.5], [ARC_TOP + 0.02], marker="^", markersize=4.5 if j != i else 6, color=colour,
                     zorder=3, linestyle="none")
     title = (f"the cluster array of iteration {k} ({c:,} slots): slot {i} → nearest neighbour {int(nn[i])}, "
-             f"d = {float(it['distance'][i]):.4g}{', mutual' if nn[nn[i]] == i else ''}")
+             f"d = {float(it['distance'][i]):.4g}{', mutual' if nn[nn[i]] == i else ''}"
+             f"{f', OUTSIDE its window (|{int(nn[i])} − {i}| > r = {r})' if i_outside else ''}")
     style.title(ax, title)
     style.legend(ax, [(f"slot {i} and its window", dict(facecolor=style.WINDOW, edgecolor=style.CHOSEN,
                                                         linewidth=2)),
                       ("d(i, j) of a candidate", dict(facecolor=style.BAR)),
                       ("i → nn(i)", dict(kind="line", color=style.ARROW, linewidth=1.2, marker="^",
                                          markersize=4)),
-                      ("mutual pair: merges", dict(kind="line", color=style.PARTNER, linewidth=2.2))],
-                 bbox_to_anchor=(0.5, 0.0), ncols=4, outside=True)
+                      ("mutual pair: merges", dict(kind="line", color=style.PARTNER, linewidth=2.2))]
+                 + ([("nn(i) outside the window: wrong", dict(kind="line", color=OUTSIDE, linewidth=1.8,
+                                                              linestyle="--"))] if outside else []),
+                 bbox_to_anchor=(0.5, 0.0), ncols=5 if outside else 4, outside=True)
     return {"view": "window", "step": str(step), "cluster": i, "shown": (s, e), "bracket": (lo_w, hi_w),
             "candidates": len(js), "slots": js, "distances": dist, "nn": int(nn[i]),
-            "distance": it["distance"][i], "arcs": arcs, "mutual": mutual_drawn, "clipped": clipped}
+            "distance": it["distance"][i], "arcs": arcs, "mutual": mutual_drawn, "outside": outside,
+            "clipped": clipped}

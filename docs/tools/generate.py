@@ -4,7 +4,6 @@ Writes into docs/generated/ (gitignored), which the pages link to:
 
     lessons/NN.txt     what `ploc lesson run N` printed during this build (the pages include it)
     figures/*.png      views of real traces (ploc.viz.views.save_step) and plots of measured numbers
-    figures/*.gif      animations of real traces (ploc.viz.animate.animate, what `ploc animate` writes)
     steppers/NAME/     the frames of a stepper, and NAME.txt / NAME.top.txt / NAME.html to show them
                        (docs/tools/stepper.py: previous, play/pause, next, slider, label, keys)
     STAMP              the list of files written; mkdocs refuses to build without it
@@ -99,14 +98,15 @@ def checker_reports(out: Path) -> list[Path]:
 
 def trace_views(out: Path) -> list[Path]:
     """Stills of single steps (figures/*.png) and the steppers (steppers/NAME*, docs/tools/stepper.py),
-    all from traces recorded here; and the two GIFs `ploc animate` writes, for pages that still
-    embed them."""
-    from ploc.viz.animate import animate
+    all from traces recorded here. (No GIFs: the pages step through frames instead; `ploc animate`
+    still writes GIF and MP4 for other uses, and its own tests keep it working.)"""
     from ploc.viz.steps import Step, describe, steps
 
     import stepper
 
     fig_dir = out / "figures"
+    for stale in fig_dir.glob("*.gif"):  # left by an older build step; the site would still ship them
+        stale.unlink()
     teaching = traced("builtin:teaching", radius=3)
     teaching_adaptive = traced("builtin:teaching", radius=3, leaves="adaptive")
     written = []
@@ -152,14 +152,6 @@ def trace_views(out: Path) -> list[Path]:
         frames = [stepper.Frame(copies, s, f"ties {ties}, " + label(copies, s), ("window", "tree")) for s in shown]
         written += stepper.write(out, f"ties-{ties}", frames, fps=1.5,
                                  caption=f"12 copies of one triangle, r = 2, ties {ties}")
-
-    path = fig_dir / "ploc-teaching.gif"
-    animate(teaching, path, views=("scene", "step"), fps=1.5, max_frames=40, dpi=72)
-    written.append(path)
-    path = fig_dir / "ties-copies.gif"
-    animate(traced("builtin:copies:n=12", radius=2, ties="paper"), path, views=("window",), fps=2,
-            max_frames=18, dpi=72)
-    written.append(path)
     return written
 
 

@@ -31,6 +31,9 @@ SAH collapse (for the collapse stage and the SAH beside Embree's):
   of `--repeats`; SAH (c_T = 3, c_I = 2) of Embree's binary tree with leaves <= 8 through
   rtcBuildBVH (ploc.reference.tools.embree.embree_bvh; single-threaded Python callbacks, so only
   up to `--embree-sah-max` primitives).
+Scenes above `--large` primitives (10M) take `--repeats-large` warm builds and one cold run of
+each kind. `--native-py` and `--modules` profile another state of the wrapper and the C++ module
+(the before-state of docs/benchmarks-native.md: the same script, the same machine, its own run).
 Ratios > 1 mean native is faster. The load average before and after goes in the report: on a
 shared machine only ratios from one run mean anything.
 """
@@ -316,11 +319,48 @@ def markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def before_after(before: dict, after: dict) -> str:
+    """Markdown: per scene, each stage's warm and cold milliseconds in both runs (binary tree, and
+    the collapse stage from the adaptive one), and the totals."""
+    lines = [f"Before: {before['date']}, load average {before['machine_before']['load_average'][0]:.1f} -> "
+             f"{before['machine_after']['load_average'][0]:.1f}, copy bandwidth {before['bandwidth_gbs']:.1f} GB/s. "
+             f"After: {after['date']}, load average {after['machine_before']['load_average'][0]:.1f} -> "
+             f"{after['machine_after']['load_average'][0]:.1f}, copy bandwidth {after['bandwidth_gbs']:.1f} GB/s.", ""]
+    for name, a in after["scenes"].items():
+        b = before["scenes"].get(name, {})
+        if "skipped" in a or "skipped" in b or not b:
+            continue
+        lines += [f"**{name}** ({a['primitives']:,} primitives; warm: best of {a.get('repeats', '?')}, cold: median of "
+                  f"{a.get('cold_runs', '?')} fresh processes)", "",
+                  "| stage | warm before | warm after | warm x | cold before | cold after | bandwidth bound (after run) |",
+                  "|---|---:|---:|---:|---:|---:|---:|"]
+        rows_after = {r["stage"]: r for r in stage_rows(a, after["bandwidth_gbs"], after["vector_gops"], "binary")}
+        rows_collapse = {r["stage"]: r for r in stage_rows(a, after["bandwidth_gbs"], after["vector_gops"], "adaptive")}
+        for stage in STAGES + ("wrapper", "total"):
+            tree = "adaptive" if stage == "collapse" else "binary"
+            wb = b["native"][tree]["warm"]["stages_ms"].get(stage)
+            wa = a["native"][tree]["warm"]["stages_ms"].get(stage)
+            cb = b["native"][tree]["cold"]["stages_ms"].get(stage)
+            ca = a["native"][tree]["cold"]["stages_ms"].get(stage)
+            bound = (rows_collapse if stage == "collapse" else rows_after)[stage]["bandwidth_bound_ms"]
+            label = "collapse (adaptive tree)" if stage == "collapse" else stage
+            lines.append(f"| {label} | {fmt(wb)} | {fmt(wa)} | {fmt(wb / wa, 1) + 'x' if wa and wb else '—'} | {fmt(cb)} | "
+                         f"{fmt(ca)} | {bound:.2f} |")
+        lines.append(f"| `build()` wall, warm / single cold CLI build | {fmt(b['native']['binary']['warm']['build_ms'])} | "
+                     f"{fmt(a['native']['binary']['warm']['build_ms'])} | | "
+                     f"{fmt(b['native']['binary']['cold']['cli_build_ms'])} | {fmt(a['native']['binary']['cold']['cli_build_ms'])} | |")
+        lines.append("")
+    return "\n".join(lines) + "\n"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", nargs="+", default=list(DEFAULT_SCENES))
     parser.add_argument("--repeats", type=int, default=7, help="warm builds per builder (best of)")
     parser.add_argument("--cold-runs", type=int, default=3, help="fresh processes per cold measurement (median)")
+    parser.add_argument("--large", type=int, default=2_000_000,
+                        help="scenes above this many primitives get --repeats-large warm builds and one cold run")
+    parser.add_argument("--repeats-large", type=int, default=3)
     parser.add_argument("--embree-sah-max", type=int, default=300_000,
                         help="largest scene whose Embree SAH is measured (single-threaded Python callbacks)")
     parser.add_argument("--no-obvhs", action="store_true")
@@ -330,6 +370,8 @@ def main() -> None:
     parser.add_argument("--native-py", help="profile this copy of gpu/cuda/native.py (a before-state), with the "
                                             "C++ module of --modules")
     parser.add_argument("--modules", help="folder of the _ploc_native module to profile ($PLOC_CUDA_MODULES)")
+    parser.add_argument("--compare", nargs=2, type=Path, metavar=("BEFORE.json", "AFTER.json"),
+                        help="print the before/after stage tables of two reports of this script, and exit")
     parser.add_argument("--cold-child", help=argparse.SUPPRESS)
     parser.add_argument("--cli-child", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
     parser.add_argument("--leaves", default="1", help=argparse.SUPPRESS)
@@ -339,6 +381,9 @@ def main() -> None:
     if args.native_py:
         args.native_py = str(Path(args.native_py).resolve())
         use_native(args.native_py)
+    if args.compare:
+        print(before_after(*(json.loads(p.read_text()) for p in args.compare)), end="")
+        return
     if args.cli_child is not None:
         cli_child(args.cli_child)
         return
@@ -372,22 +417,25 @@ def main() -> None:
                 np.save(path, triangles)
             boxes = boxes_of(triangles)
             n = len(boxes)
-            entry = {"primitives": n, "native": {}, "model": {}}
+            large = n > args.large
+            repeats = args.repeats_large if large else args.repeats
+            cold_runs = 1 if large else args.cold_runs
+            entry = {"primitives": n, "native": {}, "model": {}, "repeats": repeats, "cold_runs": cold_runs}
             for tree, leaves in (("binary", "1"), ("adaptive", "adaptive")):
                 config = Config(leaves=leaves)
-                warm = native_warm(native, module, boxes, config, args.repeats)
-                entry["native"][tree] = {"warm": warm, "cold": native_cold(path, leaves, args.cold_runs, args.native_py)}
+                warm = native_warm(native, module, boxes, config, repeats)
+                entry["native"][tree] = {"warm": warm, "cold": native_cold(path, leaves, cold_runs, args.native_py)}
                 model = stage_model(n, warm["batch_begin"], config.radius, policy.search_tile, leaves != "1")
                 entry["model"][tree] = model
                 print(f"{name} {tree}: C++ {warm['cxx_build_ms']:.2f} ms, build() {warm['build_ms']:.2f} ms, cold CLI "
                       f"{entry['native'][tree]['cold']['cli_build_ms']:.2f} ms; stages "
                       + ", ".join(f"{k} {v:.2f}" for k, v in warm["stages_ms"].items()), flush=True)
             if not args.no_obvhs:
-                entry["obvhs"] = obvhs(path, args.repeats, args.cold_runs)
+                entry["obvhs"] = obvhs(path, repeats, cold_runs)
                 print(f"{name} obvhs: warm {entry['obvhs']['warm_ms']:.2f} ms, cold {entry['obvhs']['cold_ms']:.2f} ms",
                       flush=True)
             if not args.no_embree:
-                entry["embree"] = embree_runs(triangles, boxes, args.repeats, args.embree_sah_max)
+                entry["embree"] = embree_runs(triangles, boxes, repeats, args.embree_sah_max)
                 print(f"{name} Embree: {entry['embree']}", flush=True)
             report["scenes"][name] = entry
             del triangles, boxes

@@ -82,12 +82,14 @@ fn messages_read_like_ploc_compare() {
         t.nn[o + 4] = 0;
     });
     assert!(d.to_string().starts_with("first divergence at iteration 3, step search, cluster 4: nn is "), "{d}");
-    assert!(d.to_string().ends_with(&format!(" in A, 0 in B (iterations/nn[{}])", t_offset_plus(3, 4))), "{d}");
+    assert!(d.to_string().ends_with(" in A, 0 in B"), "{d}");
+    assert_eq!(d.location(), format!("iterations/nn[{}]", t_offset_plus(3, 4)));
     let (_, d) = diverge(|t| {
         let n = t.first_leaf() + 2;
         t.node_lo[n] = [1.5, 2.0, -0.25];
     });
-    assert!(d.to_string().ends_with("in A, [1.5, 2.0, -0.25] in B (nodes/lo[41])"), "{d}");
+    assert!(d.to_string().ends_with("in A, [1.5, 2.0, -0.25] in B"), "{d}");
+    assert_eq!(d.location(), "nodes/lo[41]");
     let json = d.to_json();
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(v["b"], serde_json::json!([1.5, 2.0, -0.25]));
@@ -186,7 +188,8 @@ fn leaf_children_and_offsets_are_compared() {
     let mut b = a.clone();
     b.left[leaf] = 7;
     let d = first_divergence(&a, &b).expect("a leaf's child link differs");
-    assert_eq!(d.to_string(), format!("first divergence at step merge, entry {leaf}: nodes/left is [-1] in A, [7] in B (nodes/left[{leaf}])"));
+    assert_eq!(d.to_string(), format!("first divergence at step merge, entry {leaf}: nodes/left is [-1] in A, [7] in B"));
+    assert_eq!(d.location(), format!("nodes/left[{leaf}]"));
     assert_eq!(d.step_index(&a), a.iterations() * 3 + 2, "shown at the last step");
 
     // The last offset one further than the arrays go.
@@ -204,7 +207,8 @@ fn leaf_children_and_offsets_are_compared() {
     let mut c = b.clone();
     c.extra.get_mut("extra/weights").unwrap().data = 1.5f32.to_le_bytes().to_vec();
     let d = first_divergence(&b, &c).expect("an element of an extra array");
-    assert_eq!(d.to_string(), "first divergence at step arrays, entry 0: extra/weights is [0.0] in A, [1.5] in B (extra/weights[0])");
+    assert_eq!(d.to_string(), "first divergence at step arrays, entry 0: extra/weights is [0.0] in A, [1.5] in B");
+    assert_eq!(d.location(), "extra/weights[0]");
 }
 
 /// Where slot `slot` of iteration `k` of the teaching fixture sits in iterations/*.

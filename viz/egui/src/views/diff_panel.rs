@@ -19,6 +19,9 @@ pub fn show(ui: &mut Ui, d: &Session) -> Reply {
         }
         Some(div) => {
             ui.label(RichText::new(div.to_string()).color(Color32::from_rgb(200, 40, 40)));
+            if !div.location().is_empty() {
+                ui.label(RichText::new(format!("in the file: {}", div.location())).small().weak());
+            }
             if ui.button("Jump to first divergence").clicked() {
                 reply.push(Action::JumpToDivergence);
             }

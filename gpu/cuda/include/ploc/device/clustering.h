@@ -27,6 +27,10 @@
 
 PLOC_NAMESPACE_BEGIN
 
+#if !PLOC_CUDA
+constexpr int32_t kLeafPrefetch = 16;  // leaves ahead whose box InitLeaves prefetches (native)
+#endif
+
 // Leaves N-1+i and the first cluster array, from the sorted order.
 struct InitLeaves {
   const float* boxes;
@@ -36,6 +40,11 @@ struct InitLeaves {
   Cluster* clusters;
   PLOC_HD void operator()(int64_t index) const {
     const int32_t i = static_cast<int32_t>(index), p = order[i], v = n - 1 + i;
+#if !PLOC_CUDA
+    // The boxes are gathered in sorted order, a random walk through the input: ask for the box
+    // kLeafPrefetch leaves ahead now, so its cache miss overlaps this leaf's work.
+    if (i + kLeafPrefetch < n) __builtin_prefetch(boxes + 6 * static_cast<int64_t>(order[i + kLeafPrefetch]));
+#endif
     const float* b = boxes + 6 * static_cast<int64_t>(p);
     for (int k = 0; k < 3; ++k) {
       nodes.lo[row3(v) + k] = b[k];

@@ -25,7 +25,6 @@
 #include <thrust/system/cuda/execution_policy.h>
 #else
 #include <omp.h>
-#include <sys/mman.h>
 
 #include <atomic>
 #include <mutex>
@@ -86,16 +85,10 @@ class BlockCache {
   size_t cached_ = 0;
 };
 
-// A new block from the system. Blocks of 4 MiB and more are 2 MiB aligned and asked to be backed
-// by transparent huge pages: a first touch then faults once per 2 MiB instead of once per 4 KiB
-// (a 10M-primitive build touches about 1.4 GB). Freed with std::free like any other block.
-inline void* fresh_block(size_t bytes) {
-  constexpr size_t kHuge = size_t(2) << 20;
-  if (bytes < 2 * kHuge) return std::malloc(bytes);
-  void* p = std::aligned_alloc(kHuge, (bytes + kHuge - 1) / kHuge * kHuge);
-  if (p) madvise(p, (bytes + kHuge - 1) / kHuge * kHuge, MADV_HUGEPAGE);
-  return p;
-}
+// A new block from the system. (Transparent huge pages were tried for the large blocks, 2 MiB
+// aligned with MADV_HUGEPAGE: a cold 10M-primitive build took 8.7 s instead of 5.1 s on the
+// lab machine, the kernel's huge-page faults costing more than the 4 KiB ones they replace.)
+inline void* fresh_block(size_t bytes) { return std::malloc(bytes); }
 #endif
 
 struct Context {

@@ -47,6 +47,7 @@ PLOC_NAMESPACE_BEGIN
 #define PLOC_WINDOW_AVX512 1
 
 constexpr int32_t kLanes = 16;
+constexpr int32_t kWindowPrefetch = 32;  // clusters ahead (1 KiB) of the window's load
 
 // d(p, p + o) for 16 lanes, geometry.h's union_area operation for operation.
 inline __m512 union_area_x16(__m512 alx, __m512 aly, __m512 alz, __m512 ahx, __m512 ahy, __m512 ahz, __m512 blx,
@@ -81,6 +82,9 @@ inline void window_tile_avx512(const Cluster* clusters, float s, int32_t count, 
   float* lx = scratch.boxes.data();
   float *ly = lx + stride, *lz = ly + stride, *hx = lz + stride, *hy = hx + stride, *hz = hy + stride;
   for (int32_t k = 0; k < size; ++k) {
+    // A tile's window is a short stream (B + 2r clusters of 32 bytes): asking for the clusters
+    // kWindowPrefetch ahead keeps the loads ahead of the hardware prefetcher's ramp-up.
+    _mm_prefetch(reinterpret_cast<const char*>(clusters + w.w0 + k + kWindowPrefetch), _MM_HINT_T0);
     const Cluster& c = clusters[w.w0 + k];
     lx[k] = c.lo[0] * s;
     ly[k] = c.lo[1] * s;
@@ -104,6 +108,7 @@ inline void window_tile_avx512(const Cluster* clusters, float s, int32_t count, 
     // Lanes of the tile (forward minima kept), and the last slot + 1 whose candidate exists.
     const __mmask16 mine = _mm512_cmpge_epi32_mask(slot, _mm512_set1_epi32(tile_begin)) &
                            _mm512_cmplt_epi32_mask(slot, _mm512_set1_epi32(tile_end));
+    const bool interior = p + kLanes + radius <= size;
     __m512i best = none, best_o = _mm512_setzero_si512();
     for (int32_t o = 1; o <= radius; ++o) {
       const int32_t q = p + o;
@@ -112,9 +117,11 @@ inline void window_tile_avx512(const Cluster* clusters, float s, int32_t count, 
                                       _mm512_loadu_ps(hz + q));
       const __m512i bits = _mm512_castps_si512(d);
       _mm512_storeu_si512(rows + static_cast<size_t>(o - 1) * stride + p, bits);
-      const __mmask16 exists = _mm512_cmplt_epi32_mask(_mm512_add_epi32(slot, _mm512_set1_epi32(o)),
-                                                       _mm512_set1_epi32(size));
-      const __mmask16 better = _mm512_mask_cmplt_epu32_mask(mine & exists, bits, best);
+      // Lanes whose candidate p + o exists (all of them but near the end of the array).
+      const __mmask16 exists = interior ? mine
+                                        : mine & _mm512_cmplt_epi32_mask(_mm512_add_epi32(slot, _mm512_set1_epi32(o)),
+                                                                         _mm512_set1_epi32(size));
+      const __mmask16 better = _mm512_mask_cmplt_epu32_mask(exists, bits, best);
       best = _mm512_mask_mov_epi32(best, better, bits);
       best_o = _mm512_mask_mov_epi32(best_o, better, _mm512_set1_epi32(o));
     }
