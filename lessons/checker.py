@@ -319,9 +319,9 @@ def _hints(d: Divergence, reference: Trace, config: Config) -> list[str]:
     if d.field in ("distance", "cost_leaf", "cost_interior", "cost", "area") and _close(d.a, d.b):
         hints.append("the values agree to about 7 digits but not bit for bit: compute in float32 with the "
                      "reference's helpers and its evaluation order, e.g. (c_i * area) * n")
-    if d.step == "search" and d.iteration is not None and d.index is not None:
+    if d.step == "nearest_neighbours" and d.iteration is not None and d.index is not None:
         hints += _window(reference, d.iteration, d.index, config)
-    if d.step == "merge" and d.iteration is not None and d.index is not None:
+    if d.step == "mutual_merges" and d.iteration is not None and d.index is not None:
         nn = reference.iteration(d.iteration)["nn"]
         i = d.index
         hints.append(f"in the reference, nn({i}) = {nn[i]} and nn({nn[i]}) = {nn[nn[i]]}")
@@ -407,8 +407,8 @@ def _picture(result: CheckResult, runs, number: int, figure) -> str | None:
             return str(checker_figure.draw_probe(first, path, checker_figure._wrap(
                 f"{title}: {first.rule.split('. Rule:')[0]}", 110)))
         for ref, outcome, trace in runs:
-            if outcome.divergence is not None and outcome.divergence.step in ("search", "merge", "compaction",
-                                                                              "clusters", "collapse"):
+            if outcome.divergence is not None and outcome.divergence.step in ("nearest_neighbours", "mutual_merges",
+                                                                              "compaction", "collapse"):
                 mine = trace if trace is not None else None
                 if mine is None:
                     return str(checker_figure.draw_traces(ref.trace, ref.trace, outcome.divergence, path,

@@ -175,12 +175,10 @@ def draw_traces(reference, mine, divergence, path: Path, title: str) -> Path:
     from ploc.viz.steps import Step
 
     step = divergence.step
-    view, cluster = {"search": ("window", divergence.index), "merge": ("merges", None),
-                     "compaction": ("compaction", None), "clusters": ("compaction", None),
-                     "collapse": ("collapse", None)}.get(step, ("scene", None))
+    view, cluster = {"nearest_neighbours": ("window", divergence.index), "mutual_merges": ("merges", None),
+                     "compaction": ("compaction", None), "collapse": ("collapse", None)}.get(step, ("scene", None))
     k = divergence.iteration
-    kind = {"search": "search", "merge": "merge", "compaction": "compaction", "clusters": "compaction",
-            "collapse": "collapse"}.get(step, "collapse")
+    kind = step if step in ("nearest_neighbours", "mutual_merges", "compaction") and k is not None else "collapse"
     fig = _figure(12, 5.2)
     axs = fig.subplots(1, 2)
     for ax, trace, label in ((axs[0], reference, "reference"), (axs[1], mine, "yours")):

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import functools
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +27,12 @@ STRICT = os.environ.get("PLOC_STRICT") == "1"
 # The probe's words for "this machine has no usable GPU" (ploc.gpu.cuda.native.cuda_unavailable).
 NO_GPU_REASONS = ("no CUDA device", "CUDA device of compute capability")
 ONLY_EXECUTIONS = [n for n in os.environ.get("PLOC_EXECUTIONS", "").split(",") if n]
+
+# `make test` names the debugger it built in $PLOC_DEBUGGER (viz/egui/build.mk); pytest run on its
+# own afterwards finds the same build.
+_DEBUGGER = Path(__file__).resolve().parents[1] / "viz" / "egui" / "target" / "egui-test" / "ploc-debugger"
+if "PLOC_DEBUGGER" not in os.environ and _DEBUGGER.is_file():
+    os.environ["PLOC_DEBUGGER"] = str(_DEBUGGER)
 
 
 def pytest_configure(config):

@@ -300,6 +300,31 @@ def test_next_goes_to_the_next_page_from_disk(site, browser):
     assert not problems, "\n".join(problems[:10])
 
 
+def test_a_lessons_stepper_steps_from_disk_with_its_controls_on_screen(site, browser):
+    """Lesson 4's stepper opened from file://: the arrow keys and "next" step it, the label follows
+    the frame, and frame, label and buttons fit one screen (a class sees the controls)."""
+    problems: list[str] = []
+    page = file_page(browser, site, problems)
+    page.set_viewport_size({"width": 1280, "height": 800})
+    page.goto((site / "lessons/04_the_ploc_loop.html").as_uri(), wait_until="load")
+    stepper = page.locator('.ploc-stepper[data-name="ploc-teaching"]')
+    stepper.scroll_into_view_if_needed()
+    stepper.focus()
+    count = stepper.locator(".ploc-stepper-count")
+    first = count.inner_text()
+    page.keyboard.press("ArrowRight")
+    page.keyboard.press("ArrowRight")
+    stepper.get_by_role("button", name="next").click()
+    assert count.inner_text().split("/")[0].strip() == "4" and first.split("/")[0].strip() == "1", (first, count.inner_text())
+    src = stepper.locator("img.ploc-current").get_attribute("src")
+    assert src.endswith("ploc-teaching/003.png"), src
+    assert stepper.locator(".ploc-stepper-label").inner_text() == stepper.locator("img.ploc-current").get_attribute("alt")
+    box = stepper.bounding_box()
+    assert box["height"] <= 800, f"the stepper is {box['height']:.0f} px tall: its controls leave an 800 px screen"
+    page.close()
+    assert not problems, "\n".join(problems[:10])
+
+
 def test_search_works_from_disk(site, browser):
     problems: list[str] = []
     page = file_page(browser, site, problems)

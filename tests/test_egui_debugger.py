@@ -34,11 +34,11 @@ FIXTURES = ROOT / "build" / "egui-fixtures"
 
 @pytest.fixture(scope="module")
 def binary() -> Path:
-    """The debugger `make test` built ($PLOC_DEBUGGER), else the release build; a clear failure if
-    neither is there."""
+    """The debugger `make test` built ($PLOC_DEBUGGER, which conftest.py also sets when pytest runs on
+    its own after a `make test`), else the release build; a clear failure if neither is there."""
     path = Path(os.environ.get("PLOC_DEBUGGER") or debug.BINARY)
     if not path.is_file():
-        pytest.fail(f"{path} is missing: `make test` builds it (viz/egui/build.mk: make egui-all)")
+        pytest.fail(f"{path} is missing: `make test` builds it (viz/egui/build.mk: make egui-test)")
     return path
 
 

@@ -311,12 +311,12 @@ def test_checker_names_the_first_differing_cluster_in_the_pipeline():
     assert (lower[0], first_id) == (3, 29) and (nns[21], nn(21, 2)) == (24, 22)
     copies_nn = robust_ranking(1, 33, 4)[0]  # 33 equal copies, r = 4: only the tie rule decides
     swapped_nn = 2  # the swapped parity: odd slot 1 prefers 1 + 1
-    cases = {2: ("builtin:teaching", f"first differing cluster: iteration 0, step merge, cluster {lower[0]}: "
+    cases = {2: ("builtin:teaching", f"first differing cluster: iteration 0, step mutual_merges, cluster {lower[0]}: "
                                      f"new_node is {first_id} in the reference, -1 in yours"),
              # the window one short on each side: r - 1 = 2
-             3: ("builtin:teaching", f"first differing cluster: iteration 0, step search, cluster 21: nn is {nns[21]} "
+             3: ("builtin:teaching", f"first differing cluster: iteration 0, step nearest_neighbours, cluster 21: nn is {nns[21]} "
                                      f"in the reference, {nn(21, 2)} in yours"),
-             7: ("builtin:copies:n=33", f"first differing cluster: iteration 0, step search, cluster 1: nn is "
+             7: ("builtin:copies:n=33", f"first differing cluster: iteration 0, step nearest_neighbours, cluster 1: nn is "
                                         f"{copies_nn} in the reference, {swapped_nn} in yours")}
     for number, (scene, expected) in cases.items():
         (wrong,) = [WRONG / n for n in WRONG_VARIANTS if n.startswith(f"{number:02d}_") and "too_narrow" not in n]
@@ -438,7 +438,7 @@ def test_save_trace_writes_runs_that_view_compare_and_debug_open(tmp_path, capsy
     assert ploc(["view", str(out), "--step", "search:0", "--cluster", "21", "--save", str(tmp_path / "v.png")]) == 0
     assert (tmp_path / "v.png").stat().st_size > 10_000
     assert ploc(["compare", str(reference), str(out)]) == 1
-    assert "step search, cluster 21" in capsys.readouterr().out
+    assert "step nearest_neighbours, cluster 21" in capsys.readouterr().out
     assert ploc(["lesson", "check", "3", str(lessons.get(3).solution), "--save-trace", str(out)]) == 0
     assert ploc(["compare", str(reference), str(out)]) == 0
 
@@ -557,7 +557,7 @@ def test_claims_of_lesson_8():
     config = Config(radius=4)
     good = build(load_scene("builtin:random:n=300"), config, impl="sequential", record=True).trace
     d = compare_traces(good, code.buggy_trace("builtin:random:n=300", config))
-    assert (d.iteration, d.step) == (0, "search")
+    assert (d.iteration, d.step) == (0, "nearest_neighbours")
     assert int(good.iteration(0)["nn"][d.index]) - d.index == config.radius  # "at offset +4"
     path = code.lineage(good, 0)
     assert len(path) == good.iterations and path[-1][2] in (1, 2)
@@ -585,7 +585,8 @@ def test_claims_of_lesson_10(monkeypatch):
     scene = load_scene("builtin:random:n=60")
     sah, steps = code.locally_ordered(scene.boxes)
     exact = build(scene, Config(), impl="exact").sah_cost()
-    assert steps == 59 and abs(sah - exact) <= 1e-9 * exact, (sah, exact)
+    # n - 1 merges for n = 60 primitives, one per heap step; the exact greedy tree (lesson 2) is the oracle.
+    assert steps == len(scene.boxes) - 1 == 59 and abs(sah - exact) <= 1e-9 * exact, (sah, exact)
     from ploc.reference.tools import executions
 
     registry = {k: v for k, v in executions.REGISTRY.items() if k not in ("hploc", "aac-fast")}

@@ -57,7 +57,7 @@ def test_compare_names_first_divergence(trace):
     nn[off + 5] = nn[off + 5] + 1
     d = compare_traces(trace, broken)
     assert d is not None
-    assert (d.step, d.iteration, d.index, d.field) == ("search", 3, 5, "nn")
+    assert (d.step, d.iteration, d.index, d.field) == ("nearest_neighbours", 3, 5, "nn")
     assert "iteration 3" in str(d) and "cluster 5" in str(d)
 
 

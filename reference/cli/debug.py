@@ -25,7 +25,7 @@ def register(sub) -> None:
     p = sub.add_parser("debug", help="step through a trace (or diff two) in the egui debugger")
     p.add_argument("trace", help="a trace file (ploc trace SCENE -o FILE.trace)")
     p.add_argument("trace_b", nargs="?", help="a second trace to diff against the first (e.g. a GPU build's)")
-    p.add_argument("--step", help="open at this step: morton, sort, collapse or NAME:K (e.g. merge:3)")
+    p.add_argument("--step", help="open at this step: morton_codes, sort, collapse or NAME:K (e.g. mutual_merges:3)")
     p.add_argument("--select", type=int, metavar="NODE", help="select this node (cluster) at open")
     p.add_argument("--check", action="store_true",
                    help="no window: open the trace(s), print a summary and, for two, the first divergence")

@@ -19,15 +19,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ploc.reference.spec.trace import COLLAPSE_FIELDS, ITERATION_FIELDS, Trace
+from ploc.reference.spec.trace import COLLAPSE_FIELDS, ITERATION_FIELDS, STEP_OF, Trace
 
-STEP_OF_FIELD = {"clusters": "clusters", "nn": "search", "distance": "search",
-                 "new_node": "merge", "next_position": "compaction"}
+# A divergence names the step that computed the differing value (steps.py's vocabulary, as in the
+# trace's STEP_OF), or one of the places around the steps: "input" (config, primitives, the scene),
+# "bvh" (the final tree), "meta" and "arrays" (an entry or array no step owns).
+PLACES = ("input", "bvh", "meta", "arrays")
+STEP_OF_FIELD = {"clusters": "compaction", "nn": "nearest_neighbours", "distance": "nearest_neighbours",
+                 "new_node": "mutual_merges", "next_position": "compaction"}
 # Meta entries naming the writer, not the run; `arrays` is the listing write_archive derives.
 META_NOT_COMPARED = ("execution", "created_by", "arrays")
 OPTIONAL_ARRAYS = ("scene/triangles",)
-STEP_OF_GROUP = {"frame": "morton", "morton": "morton", "sort": "sort", "nodes": "merge", "iterations": "iterations",
-                 "collapse": "collapse", "bvh": "bvh", "scene": "input"}
+STEP_OF_GROUP = {"bvh": "bvh", "scene": "input"}  # arrays outside STEP_OF
 
 
 @dataclass(frozen=True)
@@ -106,16 +109,16 @@ def compare_traces(a: Trace, b: Trace) -> Divergence | None:
     A, B = a.arrays, b.arrays
     n = a.primitives
     for name in ("frame/exponent", "morton/frame_lo", "morton/frame_hi", "morton/frame_scale"):
-        if (d := _check("morton", name, A[name], B[name], "axis", array=name)):
+        if (d := _check(STEP_OF[name], name, A[name], B[name], "axis", array=name)):
             return d
-    if (d := _check("morton", "code", A["morton/codes"], B["morton/codes"], "primitive", array="morton/codes")):
+    if (d := _check("morton_codes", "code", A["morton/codes"], B["morton/codes"], "primitive", array="morton/codes")):
         return d
     if (d := _check("sort", "order", A["sort/order"], B["sort/order"], "position", array="sort/order")):
         return d
     leaves = slice(n - 1, 2 * n - 1)
     leaf_rows = np.arange(n - 1, 2 * n - 1)
     for name in ("lo", "hi"):
-        if (d := _check("boxes", f"leaf {name}", A[f"nodes/{name}"][leaves], B[f"nodes/{name}"][leaves], "position",
+        if (d := _check("sort", f"leaf {name}", A[f"nodes/{name}"][leaves], B[f"nodes/{name}"][leaves], "position",
                         array=f"nodes/{name}", rows=leaf_rows)):
             return d
     offsets, offsets_b = A["iterations/offsets"], B["iterations/offsets"]
@@ -123,27 +126,29 @@ def compare_traces(a: Trace, b: Trace) -> Divergence | None:
         # Where iteration k starts and how many clusters it holds live in the offsets; runs that
         # agree on every earlier iteration agree on the start, so a difference there is the cause.
         if offsets[k] != offsets_b[k]:
-            return Divergence("iterations", "start", None, k, int(offsets[k]), int(offsets_b[k]), "entry",
+            return Divergence("compaction", "start", None, k, int(offsets[k]), int(offsets_b[k]), "entry",
                               "iterations/offsets", k)
         ia, ib = a.iteration(k), b.iteration(k)
         count = min(len(ia["clusters"]), len(ib["clusters"]))
         rows = np.arange(int(offsets[k]), int(offsets[k]) + count)
         for f in ITERATION_FIELDS:
-            if (d := _check(STEP_OF_FIELD[f], f, ia[f][:count], ib[f][:count], "cluster", k,
+            # The cluster array iteration k starts from is what compaction k-1 (or the sort) left.
+            step, at = (("sort", None) if k == 0 else ("compaction", k - 1)) if f == "clusters" else (STEP_OF_FIELD[f], k)
+            if (d := _check(step, f, ia[f][:count], ib[f][:count], "cluster", at,
                             array=f"iterations/{f}", rows=rows)):
                 return d
             if f == "new_node":
                 slots = np.flatnonzero(ia[f] >= 0)
                 ids = ia[f][slots]
                 for name in ("left", "right", "lo", "hi"):
-                    if (d := _check("merge", f"node {name}", A[f"nodes/{name}"][ids], B[f"nodes/{name}"][ids],
+                    if (d := _check("mutual_merges", f"node {name}", A[f"nodes/{name}"][ids], B[f"nodes/{name}"][ids],
                                     "cluster", k, slots, array=f"nodes/{name}", rows=ids)):
                         return d
         if len(ia["clusters"]) != len(ib["clusters"]):
-            return Divergence("clusters", "cluster count", None, k, len(ia["clusters"]), len(ib["clusters"]), "entry",
+            return Divergence("compaction", "cluster count", None, k, len(ia["clusters"]), len(ib["clusters"]), "entry",
                               "iterations/offsets", k + 1)
     if a.iterations != b.iterations:
-        return Divergence("iterations", "count", None, min(a.iterations, b.iterations), a.iterations, b.iterations,
+        return Divergence("compaction", "count", None, min(a.iterations, b.iterations), a.iterations, b.iterations,
                           array="iterations/offsets", element=min(a.iterations, b.iterations) + 1)
     ca, cb = a.collapse(), b.collapse()
     if (ca is None) != (cb is None):
@@ -168,7 +173,7 @@ def compare_bvh_arrays(a: dict, b: dict, prefix: str = "") -> Divergence | None:
 def compare_all_arrays(A: dict[str, np.ndarray], B: dict[str, np.ndarray]) -> Divergence | None:
     """Every array, whole: presence, dtype, shape, then the first differing row."""
     for name in sorted(set(A) | set(B)):
-        step = STEP_OF_GROUP.get(name.split("/", 1)[0], "arrays")
+        step = STEP_OF.get(name) or STEP_OF_GROUP.get(name.split("/", 1)[0], "arrays")
         if (name in A) != (name in B):
             if name in OPTIONAL_ARRAYS:
                 continue

@@ -38,19 +38,19 @@ fn a_different_config_is_an_input_divergence() {
 fn each_step_is_found_where_it_was_planted() {
     let off = |t: &Trace, k: usize| t.offsets[k];
     let cases: Vec<(&str, Box<dyn Fn(&mut Trace)>, &str, &str, Option<usize>, Option<i64>)> = vec![
-        ("morton code", Box::new(|t| t.codes[7] ^= 1), "morton", "code", None, Some(7)),
+        ("morton code", Box::new(|t| t.codes[7] ^= 1), "morton_codes", "code", None, Some(7)),
         ("sort", Box::new(|t| t.order.swap(3, 4)), "sort", "order", None, Some(3)),
-        ("leaf box", Box::new(|t| { let n = t.first_leaf() + 5; t.node_lo[n][1] -= 1.0 }), "boxes", "leaf lo", None, Some(5)),
-        ("clusters", Box::new(move |t| { let o = off(t, 2); t.clusters.swap(o + 1, o + 2) }), "clusters", "clusters", Some(2), Some(1)),
-        ("nn", Box::new(move |t| { let o = off(t, 3); t.nn[o + 4] = 0 }), "search", "nn", Some(3), Some(4)),
-        ("distance", Box::new(move |t| { let o = off(t, 1); t.distance[o + 6] = f32::from_bits(t.distance[o + 6].to_bits() + 1) }), "search", "distance", Some(1), Some(6)),
+        ("leaf box", Box::new(|t| { let n = t.first_leaf() + 5; t.node_lo[n][1] -= 1.0 }), "sort", "leaf lo", None, Some(5)),
+        ("clusters", Box::new(move |t| { let o = off(t, 2); t.clusters.swap(o + 1, o + 2) }), "compaction", "clusters", Some(1), Some(1)),
+        ("nn", Box::new(move |t| { let o = off(t, 3); t.nn[o + 4] = 0 }), "nearest_neighbours", "nn", Some(3), Some(4)),
+        ("distance", Box::new(move |t| { let o = off(t, 1); t.distance[o + 6] = f32::from_bits(t.distance[o + 6].to_bits() + 1) }), "nearest_neighbours", "distance", Some(1), Some(6)),
         ("new node box", Box::new(move |t| {
             let k = 2;
             let (a, b) = (off(t, k), off(t, k + 1));
             let slot = (a..b).find(|&i| t.new_node[i] >= 0).unwrap();
             let node = t.new_node[slot] as usize;
             t.node_hi[node][0] += 1.0;
-        }), "merge", "node hi", Some(2), None),
+        }), "mutual_merges", "node hi", Some(2), None),
         ("compaction", Box::new(move |t| { let o = off(t, 4); let k = (o..t.offsets[5]).find(|&i| t.next_position[i] >= 0).unwrap(); t.next_position[k] = -1 }), "compaction", "next_position", Some(4), None),
         ("collapse", Box::new(|t| t.collapse.as_mut().unwrap().cost[9] *= 2.0), "collapse", "cost", None, Some(9)),
         ("bvh", Box::new(|t| t.bvh.prims.swap(0, 1)), "bvh", "prims", None, Some(0)),
@@ -64,10 +64,10 @@ fn each_step_is_found_where_it_was_planted() {
         // The debugger jumps to the step that shows it.
         let shown = a.iterations();
         let want = match (step, iteration) {
-            ("morton", _) => 0,
-            ("sort" | "boxes", _) => 1,
-            ("clusters" | "search", Some(k)) => index_of(Step { phase: Phase::NearestNeighbours, iteration: Some(k) }, shown),
-            ("merge", Some(k)) => index_of(Step { phase: Phase::MutualMerges, iteration: Some(k) }, shown),
+            ("morton_codes", _) => 0,
+            ("sort", _) => 1,
+            ("nearest_neighbours", Some(k)) => index_of(Step { phase: Phase::NearestNeighbours, iteration: Some(k) }, shown),
+            ("mutual_merges", Some(k)) => index_of(Step { phase: Phase::MutualMerges, iteration: Some(k) }, shown),
             ("compaction", Some(k)) => index_of(Step { phase: Phase::Compaction, iteration: Some(k) }, shown),
             _ => index_of(Step { phase: Phase::Collapse, iteration: None }, shown),
         };
@@ -81,7 +81,7 @@ fn messages_read_like_ploc_compare() {
         let o = t.offsets[3];
         t.nn[o + 4] = 0;
     });
-    assert!(d.to_string().starts_with("first divergence at iteration 3, step search, cluster 4: nn is "), "{d}");
+    assert!(d.to_string().starts_with("first divergence at iteration 3, step nearest_neighbours, cluster 4: nn is "), "{d}");
     assert!(d.to_string().ends_with(" in A, 0 in B"), "{d}");
     assert_eq!(d.location(), format!("iterations/nn[{}]", t_offset_plus(3, 4)));
     let (_, d) = diverge(|t| {
@@ -102,7 +102,7 @@ fn a_shorter_run_diverges_in_the_iteration_count() {
         // Drop the last iteration of B (its arrays stay, only the offsets shrink).
         t.offsets.pop();
     });
-    assert_eq!((d.step.as_str(), d.field.as_str()), ("iterations", "count"), "{d}");
+    assert_eq!((d.step.as_str(), d.field.as_str()), ("compaction", "count"), "{d}");
 }
 
 /// Flip the lowest bit of element i of a slice; false when i is past its end.
@@ -188,7 +188,7 @@ fn leaf_children_and_offsets_are_compared() {
     let mut b = a.clone();
     b.left[leaf] = 7;
     let d = first_divergence(&a, &b).expect("a leaf's child link differs");
-    assert_eq!(d.to_string(), format!("first divergence at step merge, entry {leaf}: nodes/left is [-1] in A, [7] in B"));
+    assert_eq!(d.to_string(), format!("first divergence at step mutual_merges, entry {leaf}: nodes/left is [-1] in A, [7] in B"));
     assert_eq!(d.location(), format!("nodes/left[{leaf}]"));
     assert_eq!(d.step_index(&a), a.iterations() * 3 + 2, "shown at the last step");
 
@@ -197,7 +197,7 @@ fn leaf_children_and_offsets_are_compared() {
     let mut b = a.clone();
     b.offsets[k] += 1;
     let d = first_divergence(&a, &b).expect("the last offset differs");
-    assert_eq!((d.step.as_str(), d.field.as_str(), d.index), ("iterations", "iterations/offsets", Some(k as i64)), "{d}");
+    assert_eq!((d.step.as_str(), d.field.as_str(), d.index), ("compaction", "iterations/offsets", Some(k as i64)), "{d}");
 
     // An array only one trace holds (a newer writer's) is a divergence too.
     let mut b = a.clone();

@@ -249,7 +249,7 @@ fn diff_jumps_to_the_first_divergence_and_shows_both_sides() {
     let d = Debugger::new(Session::from_runs(Some(Run::from_trace(a, Instant::now())), Some(Run::from_trace(b, Instant::now()))));
     let mut h = harness(d);
     h.get_by_label("Diff A / B");
-    let message = "first divergence at iteration 2, step search, cluster 6: nn is";
+    let message = "first divergence at iteration 2, step nearest_neighbours, cluster 6: nn is";
     assert!(h.query_all_by_label_contains(message).count() >= 1);
     click(&mut h, "Jump to first divergence");
     assert_eq!(h.state().session.step, at(&h.state().session, Phase::NearestNeighbours, 2));

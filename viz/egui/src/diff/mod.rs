@@ -135,16 +135,14 @@ impl Divergence {
         let at = |phase, it: usize| if it < k { index_of(Step { phase, iteration: Some(it) }, k) } else { last };
         let it = self.iteration.unwrap_or(0);
         match self.step.as_str() {
-            "input" | "morton" => 0,
-            "sort" | "boxes" => 1,
+            "input" | "boxes" | "morton_codes" => 0,
+            "sort" => 1,
             // A whole-array difference has no iteration: show the last step.
-            "clusters" | "search" | "merge" | "compaction" if self.iteration.is_none() => last,
-            "clusters" | "search" => at(Phase::NearestNeighbours, it),
-            "merge" => at(Phase::MutualMerges, it),
+            "nearest_neighbours" | "mutual_merges" | "compaction" if self.iteration.is_none() => last,
+            "nearest_neighbours" => at(Phase::NearestNeighbours, it),
+            "mutual_merges" => at(Phase::MutualMerges, it),
+            // A count that differs after the last iteration both have: `at` shows the last step.
             "compaction" => at(Phase::Compaction, it),
-            // One run stopped after `it` iterations: show the last compaction both have.
-            "iterations" if it > 0 => at(Phase::Compaction, it - 1),
-            "iterations" => 1,
             _ => last,
         }
     }
@@ -313,18 +311,18 @@ pub fn first_divergence(a: &Trace, b: &Trace) -> Option<Divergence> {
         }
     }
     let same = Rows::Same;
-    let d = check("morton", "frame/exponent", &[a.exponent], &[b.exponent], "axis", None, None, "frame/exponent", same)
-        .or_else(|| check("morton", "morton/frame_lo", &a.frame_lo, &b.frame_lo, "axis", None, None, "morton/frame_lo", same))
-        .or_else(|| check("morton", "morton/frame_hi", &a.frame_hi, &b.frame_hi, "axis", None, None, "morton/frame_hi", same))
-        .or_else(|| check("morton", "morton/frame_scale", &a.frame_scale, &b.frame_scale, "axis", None, None, "morton/frame_scale", same))
-        .or_else(|| check("morton", "code", &a.codes, &b.codes, "primitive", None, None, "morton/codes", same))
+    let d = check("boxes", "frame/exponent", &[a.exponent], &[b.exponent], "axis", None, None, "frame/exponent", same)
+        .or_else(|| check("morton_codes", "morton/frame_lo", &a.frame_lo, &b.frame_lo, "axis", None, None, "morton/frame_lo", same))
+        .or_else(|| check("morton_codes", "morton/frame_hi", &a.frame_hi, &b.frame_hi, "axis", None, None, "morton/frame_hi", same))
+        .or_else(|| check("morton_codes", "morton/frame_scale", &a.frame_scale, &b.frame_scale, "axis", None, None, "morton/frame_scale", same))
+        .or_else(|| check("morton_codes", "code", &a.codes, &b.codes, "primitive", None, None, "morton/codes", same))
         .or_else(|| check("sort", "order", &a.order, &b.order, "position", None, None, "sort/order", same))
         .or_else(|| {
             let leaves = a.first_leaf()..a.node_count();
             let (la, lb) = (a.node_lo.get(leaves.clone())?, b.node_lo.get(leaves.clone()).unwrap_or(&[]));
             let (ha, hb) = (a.node_hi.get(leaves.clone())?, b.node_hi.get(leaves).unwrap_or(&[]));
             let rows = Rows::From(a.first_leaf());
-            check("boxes", "leaf lo", la, lb, "position", None, None, "nodes/lo", rows).or_else(|| check("boxes", "leaf hi", ha, hb, "position", None, None, "nodes/hi", rows))
+            check("sort", "leaf lo", la, lb, "position", None, None, "nodes/lo", rows).or_else(|| check("sort", "leaf hi", ha, hb, "position", None, None, "nodes/hi", rows))
         });
     if d.is_some() {
         return d;
@@ -333,7 +331,7 @@ pub fn first_divergence(a: &Trace, b: &Trace) -> Option<Divergence> {
         let it = Some(k);
         if a.offsets[k] != b.offsets[k] {
             let (x, y) = (Val::Int(a.offsets[k] as i64), Val::Int(b.offsets[k] as i64));
-            return Some(whole("iterations", "start", it, x, y, "entry", "iterations/offsets", Some(k as i64)));
+            return Some(whole("compaction", "start", it, x, y, "entry", "iterations/offsets", Some(k as i64)));
         }
         // A trace built in memory (the tests, a tool) may hold offsets its arrays do not: the walk
         // stops there and the whole-array pass below names the offsets.
@@ -343,18 +341,20 @@ pub fn first_divergence(a: &Trace, b: &Trace) -> Option<Divergence> {
         let (ia, ib) = (a.iteration(k), b.iteration(k));
         let count = ia.len().min(ib.len());
         let rows = Rows::From(a.offsets[k]);
-        let d = check("clusters", "clusters", &ia.clusters[..count], &ib.clusters[..count], "cluster", it, None, "iterations/clusters", rows)
-            .or_else(|| check("search", "nn", &ia.nn[..count], &ib.nn[..count], "cluster", it, None, "iterations/nn", rows))
-            .or_else(|| check("search", "distance", &ia.distance[..count], &ib.distance[..count], "cluster", it, None, "iterations/distance", rows))
-            .or_else(|| check("merge", "new_node", &ia.new_node[..count], &ib.new_node[..count], "cluster", it, None, "iterations/new_node", rows))
+        // The cluster array iteration k starts from is what compaction k-1 (or the sort) left.
+        let (from, at) = if k == 0 { ("sort", None) } else { ("compaction", Some(k - 1)) };
+        let d = check(from, "clusters", &ia.clusters[..count], &ib.clusters[..count], "cluster", at, None, "iterations/clusters", rows)
+            .or_else(|| check("nearest_neighbours", "nn", &ia.nn[..count], &ib.nn[..count], "cluster", it, None, "iterations/nn", rows))
+            .or_else(|| check("nearest_neighbours", "distance", &ia.distance[..count], &ib.distance[..count], "cluster", it, None, "iterations/distance", rows))
+            .or_else(|| check("mutual_merges", "new_node", &ia.new_node[..count], &ib.new_node[..count], "cluster", it, None, "iterations/new_node", rows))
             .or_else(|| {
                 let slots: Vec<usize> = (0..ia.len()).filter(|&i| ia.new_node[i] >= 0).collect();
                 let ids: Vec<usize> = slots.iter().map(|&i| ia.new_node[i] as usize).collect();
                 let (s, r) = (Some(slots.as_slice()), Rows::Ids(&ids));
-                check("merge", "node left", &gather(&a.left, &ids), &gather(&b.left, &ids), "cluster", it, s, "nodes/left", r)
-                    .or_else(|| check("merge", "node right", &gather(&a.right, &ids), &gather(&b.right, &ids), "cluster", it, s, "nodes/right", r))
-                    .or_else(|| check("merge", "node lo", &gather(&a.node_lo, &ids), &gather(&b.node_lo, &ids), "cluster", it, s, "nodes/lo", r))
-                    .or_else(|| check("merge", "node hi", &gather(&a.node_hi, &ids), &gather(&b.node_hi, &ids), "cluster", it, s, "nodes/hi", r))
+                check("mutual_merges", "node left", &gather(&a.left, &ids), &gather(&b.left, &ids), "cluster", it, s, "nodes/left", r)
+                    .or_else(|| check("mutual_merges", "node right", &gather(&a.right, &ids), &gather(&b.right, &ids), "cluster", it, s, "nodes/right", r))
+                    .or_else(|| check("mutual_merges", "node lo", &gather(&a.node_lo, &ids), &gather(&b.node_lo, &ids), "cluster", it, s, "nodes/lo", r))
+                    .or_else(|| check("mutual_merges", "node hi", &gather(&a.node_hi, &ids), &gather(&b.node_hi, &ids), "cluster", it, s, "nodes/hi", r))
             })
             .or_else(|| check("compaction", "next_position", &ia.next_position[..count], &ib.next_position[..count], "cluster", it, None, "iterations/next_position", rows));
         if d.is_some() {
@@ -362,13 +362,13 @@ pub fn first_divergence(a: &Trace, b: &Trace) -> Option<Divergence> {
         }
         if ia.len() != ib.len() {
             let (x, y) = (Val::Int(ia.len() as i64), Val::Int(ib.len() as i64));
-            return Some(whole("clusters", "cluster count", it, x, y, "entry", "iterations/offsets", Some(k as i64 + 1)));
+            return Some(whole("compaction", "cluster count", it, x, y, "entry", "iterations/offsets", Some(k as i64 + 1)));
         }
     }
     if a.iterations() != b.iterations() {
         let k = a.iterations().min(b.iterations());
         let (x, y) = (Val::Int(a.iterations() as i64), Val::Int(b.iterations() as i64));
-        return Some(whole("iterations", "count", Some(k), x, y, "cluster", "iterations/offsets", Some(k as i64 + 1)));
+        return Some(whole("compaction", "count", Some(k), x, y, "cluster", "iterations/offsets", Some(k as i64 + 1)));
     }
     match (&a.collapse, &b.collapse) {
         (Some(_), None) | (None, Some(_)) => {
@@ -433,8 +433,8 @@ mod tests {
         assert_eq!(first_difference(&[1, 2], &[1, 2, 3]), Some(2));
         // -0.0 and 0.0 differ bit for bit, as in the reference.
         assert_eq!(first_difference(&[0.0f32], &[-0.0f32]), Some(0));
-        let d = check("search", "nn", &[1, 2], &[1, 2, 3], "cluster", Some(4), None, "iterations/nn", Rows::From(10)).unwrap();
-        assert_eq!(d.to_string(), "first divergence at iteration 4, step search, cluster 2: nn is '<missing>' in A, 3 in B");
+        let d = check("nearest_neighbours", "nn", &[1, 2], &[1, 2, 3], "cluster", Some(4), None, "iterations/nn", Rows::From(10)).unwrap();
+        assert_eq!(d.to_string(), "first divergence at iteration 4, step nearest_neighbours, cluster 2: nn is '<missing>' in A, 3 in B");
         assert_eq!(d.location(), "iterations/nn[12]");
     }
 }

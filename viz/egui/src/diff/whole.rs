@@ -132,13 +132,19 @@ pub fn array_names(t: &Trace) -> Vec<String> {
 /// Arrays only one trace may carry (the input kept for 3D views): compared when both have them.
 const OPTIONAL_ARRAYS: [&str; 1] = ["scene/triangles"];
 
-/// compare.py STEP_OF_GROUP: the step a whole-array difference is reported at.
+/// compare.py's step of a whole-array difference: trace.py STEP_OF for the arrays a step records,
+/// else the place (STEP_OF_GROUP).
 fn step_of_group(name: &str) -> &'static str {
+    match name {
+        "frame/exponent" => return "boxes",
+        "sort/order" => return "sort",
+        "iterations/nn" | "iterations/distance" => return "nearest_neighbours",
+        "iterations/new_node" | "nodes/lo" | "nodes/hi" | "nodes/left" | "nodes/right" => return "mutual_merges",
+        "iterations/offsets" | "iterations/clusters" | "iterations/next_position" => return "compaction",
+        _ => {}
+    }
     match name.split('/').next().unwrap_or("") {
-        "frame" | "morton" => "morton",
-        "sort" => "sort",
-        "nodes" => "merge",
-        "iterations" => "iterations",
+        "morton" => "morton_codes",
         "collapse" => "collapse",
         "bvh" => "bvh",
         "scene" => "input",

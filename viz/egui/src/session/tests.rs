@@ -200,7 +200,7 @@ fn two_runs_diverge_and_the_jump_selects_the_cluster() {
     let mut b = tiny();
     b.nn[4 + 1] = 1; // iteration 1, slot 1 points at itself in B
     let mut s = Session::from_runs(Some(Run::from_trace(a, Instant::now())), Some(Run::from_trace(b, Instant::now())));
-    assert!(s.status.starts_with("A and B diverge: first divergence at iteration 1, step search, cluster 1: nn is 0 in A, 1 in B"), "{}", s.status);
+    assert!(s.status.starts_with("A and B diverge: first divergence at iteration 1, step nearest_neighbours, cluster 1: nn is 0 in A, 1 in B"), "{}", s.status);
     s.apply(Reply::of(Action::JumpToDivergence));
     assert_eq!(name(&s), "iteration 1 · nearest_neighbours");
     assert_eq!(s.selection, Some(1), "slot 1 of iteration 1 holds node 1");
