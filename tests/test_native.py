@@ -410,3 +410,21 @@ def test_cmake_builds_the_cxx_library_without_python(native, tmp_path):
         default = (native.MODULE_DIR.parent / "build.ninja").read_text()
         assert all(f"code=[{code}]" in default for code in ("sm_80", "sm_90", "compute_90")), \
             "the default keeps sm_80, sm_90 and compute_90 PTX"
+
+
+def test_the_block_cache_can_be_turned_off():
+    """$PLOC_NATIVE_CACHE_BYTES=0 (read once per process) frees every block at once: the trees are
+    the same, only rebuilds fault their memory in again (context.h, BlockCache)."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("from ploc.reference import build, load_scene, Config; s = load_scene('builtin:city');"
+            "print(*(build(s, Config(leaves='adaptive'), impl='native').digest for _ in range(3)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env={**os.environ, "PLOC_NATIVE_CACHE_BYTES": "0"})
+    assert out.returncode == 0, out.stderr
+    from ploc.reference import Config, build, load_scene
+
+    expected = build(load_scene("builtin:city"), Config(leaves="adaptive"), impl="vectorized").digest
+    assert out.stdout.split() == [expected] * 3

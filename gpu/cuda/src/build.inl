@@ -271,6 +271,9 @@ BuildOutput build_full(const float* boxes, size_t n, const Config& config, const
     run(ctx, input.boxes, static_cast<int32_t>(n), largest, run_config, policy, trace, progress, &out);
   }
   out.peak_device_bytes = ctx.peak_bytes;
+#if !PLOC_CUDA
+  BlockCache::instance().keep_for(ctx.peak_bytes);
+#endif
   ctx.peak_bytes = std::max(peak_before, ctx.peak_bytes);
   out.timings.total = ms_since(start);
   return out;

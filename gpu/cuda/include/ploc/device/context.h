@@ -9,6 +9,7 @@
 // same allocator for Thrust's temporaries, so no Thrust call synchronises behind our back.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
@@ -47,13 +48,30 @@ inline void cuda_check(cudaError_t status, const char* what) {
 
 #if !PLOC_CUDA
 // The native backend's cache of freed blocks, shared by every thread's Context (a mutex: a build
-// takes a few dozen blocks). At most kCacheBytes stay cached; a block past that is freed.
+// takes a few dozen blocks). At most kCacheBytes stay cached, or twice the largest build's peak
+// working memory when that is more (keep_for): rebuilding while the previous build's outputs are
+// still alive then finds its working arrays and the outputs of the build before in the cache
+// (measured at 10M primitives: with a fixed 1 GiB each rebuild took about 110,000 page faults,
+// 430 MB faulted in again; with this cap none). A block past the cap is freed. The cache costs
+// that much resident memory for the life of the process: $PLOC_NATIVE_CACHE_BYTES (read once, at
+// the first build) fixes the cap instead, 0 turning the cache off for a caller who builds once.
 class BlockCache {
  public:
   static constexpr size_t kCacheBytes = size_t(1) << 30;
+  void keep_for(size_t peak_bytes) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!fixed_) cap_ = std::max(cap_, 2 * peak_bytes);
+  }
   static BlockCache& instance() {
     static BlockCache* cache = new BlockCache;  // never destroyed: numpy may give blocks back at exit
     return *cache;
+  }
+  BlockCache() {
+    if (const char* text = std::getenv("PLOC_NATIVE_CACHE_BYTES")) {
+      char* end = nullptr;
+      const unsigned long long bytes = std::strtoull(text, &end, 10);
+      if (end != text && *end == '\0') cap_ = static_cast<size_t>(bytes), fixed_ = true;
+    }
   }
   void* take(size_t bytes) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -67,7 +85,7 @@ class BlockCache {
   void give_back(void* p, size_t bytes) noexcept {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (cached_ + bytes <= kCacheBytes) {
+      if (cached_ + bytes <= cap_) {
         try {
           blocks_.emplace(bytes, p);
           cached_ += bytes;
@@ -83,6 +101,8 @@ class BlockCache {
   std::mutex mutex_;
   std::multimap<size_t, void*> blocks_;
   size_t cached_ = 0;
+  size_t cap_ = kCacheBytes;
+  bool fixed_ = false;  // $PLOC_NATIVE_CACHE_BYTES set the cap
 };
 
 // A new block from the system. (Transparent huge pages were tried for the large blocks, 2 MiB
