@@ -158,14 +158,16 @@ def _binary_bvh(out: dict) -> Bvh:
     alone: -1/0 for the N-1 interior nodes, i/1 for leaf N-1+i) made once per N and shared
     read-only, instead of two fresh (2N-1)-arrays per build."""
     n = len(out["order"])
-    if n not in _leaf_ranges_cache:
+    cached = _leaf_ranges_cache.get(n)  # read once: another thread may replace the entry meanwhile
+    if cached is None:
         reference = binary_bvh(out["binary_lo"][:0], out["binary_hi"][:0], out["binary_left"][:0],
                                out["binary_right"][:0], out["order"])
         for a in (reference.first, reference.count):
             a.flags.writeable = False
+        cached = (reference.first, reference.count)
         _leaf_ranges_cache.clear()  # one N at a time: a renderer rebuilds one scene
-        _leaf_ranges_cache[n] = (reference.first, reference.count)
-    first, count = _leaf_ranges_cache[n]
+        _leaf_ranges_cache[n] = cached
+    first, count = cached
     return Bvh(lo=out["binary_lo"], hi=out["binary_hi"], left=out["binary_left"], right=out["binary_right"],
                first=first, count=count, prims=out["order"])
 
