@@ -64,4 +64,9 @@ def test_glsl_uniforms_that_carry_config_values_are_named_after_its_fields():
     uniforms = set()
     for path in (ROOT / "gpu/gl/shaders").glob("*"):
         uniforms |= set(re.findall(r"uniform\s+\w+\s+(\w+)\s*;", path.read_text()))
-    assert uniforms & set(FIELDS), f"no GLSL uniform is named after a Config field: {sorted(uniforms)}"
+    from ploc.gpu.gl.uniforms import config_uniforms
+
+    carried = set(config_uniforms(Config()))  # the fields the GL host sets as uniforms, by field name
+    assert carried and carried <= set(FIELDS)
+    assert carried <= uniforms, f"set but never declared in a shader: {sorted(carried - uniforms)}"
+    assert not {"paper_ties", "max_leaf", "c_t_bits", "c_i_bits"} & uniforms, "an old uniform spelling survives"

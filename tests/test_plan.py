@@ -90,14 +90,21 @@ def test_auto_takes_the_trivial_path_and_small_scenes_to_the_fastest_cpu_executi
 
 
 def test_auto_falls_back_when_the_fastest_refuses_the_config(monkeypatch):
-    """native does not implement every option yet: auto must not pick it for one it refuses."""
+    """An execution that declares it does not implement an option (Execution.supports) is passed over
+    by auto for a config that sets it, and says why; at the default it is still chosen."""
     if not _native_here():
         pytest.skip("the native execution is not available here")
-    from ploc.reference.tools import plan as plan_module
+    import dataclasses
 
-    monkeypatch.setattr(plan_module, "_refusal", lambda name, config: "refused for the test")
-    chosen = make_plan(random_boxes(500), Config())
+    from ploc.reference.tools import executions
+
+    native = executions.REGISTRY["native"]
+    narrower = dataclasses.replace(native, supports=tuple(f for f in executions.CONFIG_FIELDS if f != "ties"))
+    monkeypatch.setitem(executions.REGISTRY, "native", narrower)
+    chosen = make_plan(random_boxes(500), Config(ties="paper"))
     assert chosen.impl == "vectorized" and "native refuses this config" in chosen.explain()
+    assert "ties='paper'" in chosen.explain()
+    assert make_plan(random_boxes(500), Config()).impl == "native"
 
 
 def test_auto_prefers_native_where_it_runs():

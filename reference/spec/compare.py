@@ -25,8 +25,7 @@ from ploc.reference.spec.trace import COLLAPSE_FIELDS, ITERATION_FIELDS, STEP_OF
 # trace's STEP_OF), or one of the places around the steps: "input" (config, primitives, the scene),
 # "bvh" (the final tree), "meta" and "arrays" (an entry or array no step owns).
 PLACES = ("input", "bvh", "meta", "arrays")
-STEP_OF_FIELD = {"clusters": "compaction", "nn": "nearest_neighbours", "distance": "nearest_neighbours",
-                 "new_node": "mutual_merges", "next_position": "compaction"}
+STEP_OF_FIELD = {f: STEP_OF[f"iterations/{f}"] for f in ITERATION_FIELDS}
 # Meta entries naming the writer, not the run; `arrays` is the listing write_archive derives.
 META_NOT_COMPARED = ("execution", "created_by", "arrays")
 OPTIONAL_ARRAYS = ("scene/triangles",)

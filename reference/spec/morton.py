@@ -98,7 +98,7 @@ def code(frame: MortonFrame, c, box) -> int:
 def codes(frame: MortonFrame, c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """Step 2 for every primitive (vectorized form of `code`): (N, 3) centroids -> (N,) uint64."""
     if len(frame.axes) < 3:
-        return codes_array_axes(c, frame, frame.morton_bits)
+        return codes_array_axes(c, frame)
     out = codes_array(c, frame, frame.morton_bits, frame.extended)
     if frame.extended:
         d = hi - lo
@@ -208,11 +208,6 @@ def without_flat_axes(frame: MortonFrame, morton_bits: int) -> MortonFrame:
                        morton_bits=morton_bits, extended=frame.extended)
 
 
-def axis_bits(frame: MortonFrame, morton_bits: int) -> int:
-    """Bits per axis of a frame built by without_flat_axes (0 when no axis spreads)."""
-    return morton_bits // len(frame.axes) if frame.axes else 0
-
-
 def interleave_axes(q: list[int], k: int) -> int:
     """Sequential form: the cells of the code's axes, k bits each, interleaved first axis first."""
     m, code = len(q), 0
@@ -239,9 +234,9 @@ def spread_bits_2(q: np.ndarray) -> np.ndarray:
     return x
 
 
-def codes_array_axes(c: np.ndarray, frame: MortonFrame, morton_bits: int) -> np.ndarray:
+def codes_array_axes(c: np.ndarray, frame: MortonFrame) -> np.ndarray:
     """Vectorized form of interleave_axes over quantise, for a frame from without_flat_axes."""
-    axes, k = list(frame.axes), axis_bits(frame, morton_bits)
+    axes, k = list(frame.axes), frame.bits
     if not axes:
         return np.zeros(len(c), np.uint64)
     cells = np.floor((c[:, axes] - frame.lo[axes]) * frame.scale[axes]).astype(np.uint64)

@@ -83,7 +83,8 @@ def mutual_merges(nn: np.ndarray, next_free: int):
 
 def compaction(nn: np.ndarray, merging: np.ndarray) -> np.ndarray:
     """Step 4c (sequential.compaction): next_position, an exclusive scan over the kept slots."""
-    kept = ~merging[nn] | (nn[nn] != np.arange(len(nn)))  # emptied: the partner created the node
+    kept = np.ones(len(nn), bool)
+    kept[nn[merging]] = False  # slot nn(i) of each merging slot i is emptied
     return np.where(kept, np.cumsum(kept) - 1, -1)
 
 

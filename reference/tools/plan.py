@@ -109,7 +109,7 @@ def _auto_impl(n: int, run_config: Config) -> tuple[str, str]:
     for name, smallest in AUTO_PREFERENCE:
         if n < smallest or name not in executions.REGISTRY or executions.get(name).unavailable() is not None:
             continue
-        refusal = _refusal(name, run_config)
+        refusal = executions.get(name).refusal(run_config)
         if refusal is None:
             return name, f"auto: {trivial}the fastest execution available here for {n} primitives"
         skipped.append(f"{name} refuses this config ({refusal})")
@@ -118,11 +118,6 @@ def _auto_impl(n: int, run_config: Config) -> tuple[str, str]:
         return "sequential", f"auto: {trivial}below {SEQUENTIAL_BELOW} primitives the plain loops beat numpy's " \
                              f"per-array overhead (measured crossover){passed_over}"
     return "vectorized", f"auto: the fastest execution available here{passed_over}"
-
-
-def _refusal(name: str, run_config: Config) -> str | None:
-    """What execution `name` declares about this config (executions.Execution.refusal)."""
-    return executions.get(name).refusal(run_config)
 
 
 class _MortonProbe:
