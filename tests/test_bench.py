@@ -9,6 +9,9 @@ import pytest
 from ploc.reference.tools.bench.engine import pareto_front
 from ploc.reference.tools.bench.report import checks
 from ploc.reference.cli.main import main
+from ploc.reference.tools.scenes import shared_scene_paths
+
+TEAPOT_SHARED = any(p.stem == "teapot" for p in shared_scene_paths())
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +40,8 @@ def test_quick_bench_runs_and_checks_every_tree(quick_run):
     families = {r["family"] for r in rows}
     assert {"ploc", "ploc-grow", "ploc-extended", "lbvh", "sweep", "exact", "embree"} <= families
     scenes = {r["scene"] for r in rows}
-    assert "builtin:city" in scenes and any(s.endswith("teapot.npy") for s in scenes)
+    # The quick run adds the shared teapot where ../shared/scenes has it (a fresh machine has not).
+    assert "builtin:city" in scenes and any(s.endswith("teapot.npy") for s in scenes) == TEAPOT_SHARED
     for r in rows:
         assert "error" not in r, r
         assert r["build_seconds"] > 0 and len(r["build_times"]) == 1
@@ -57,7 +61,7 @@ def test_quick_bench_runs_and_checks_every_tree(quick_run):
 def test_quick_bench_writes_plots(quick_run):
     _, summary, out = quick_run
     names = {p.rsplit("/", 1)[-1] for p in summary["plots"]}
-    assert {"bench-city.png", "bench-teapot.png", "bench-sah-vs-radius.png"} <= names
+    assert {"bench-city.png", "bench-sah-vs-radius.png"} | ({"bench-teapot.png"} if TEAPOT_SHARED else set()) <= names
     from tests.oracles.pictures import distinct_colours, ink, load_rgb
 
     for name in names:

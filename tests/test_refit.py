@@ -129,6 +129,6 @@ def test_cli_builds_an_animation(tmp_path, capsys):
     assert report["valid"] and len(report["frames"]) == 4 and report["frames"][0]["action"] == "build"
     assert report["builds"] + report["refits"] == 4
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [f"frame_{k:04d}.bvh" for k in range(4)]
-    assert main(["build", "shared:teapot", "--frames", "3", "--deform", "twist", "--impl", "vectorized"]) == 0
+    assert main(["build", "builtin:room", "--frames", "3", "--deform", "twist", "--impl", "vectorized"]) == 0
     out = capsys.readouterr().out
     assert "refit" in out or "build" in out
