@@ -33,6 +33,10 @@ class Interrupted(BaseException):
 
 
 def _raise_interrupted(signum, frame):
+    from ploc.reference.spec.files import defer_signal
+
+    if defer_signal(signum):  # inside a write's bookkeeping: raised again when it is done
+        return
     raise Interrupted(signum)
 
 

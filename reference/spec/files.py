@@ -206,18 +206,35 @@ def atomic_path(path: str | os.PathLike, what: str = "output file"):
         _LIVE_TEMPORARIES.discard(tmp)
 
 
+# A signal handler that would unwind the stack (the CLI's) first asks `defer_signal`: inside a
+# section that must finish (creating a temporary file and recording it), the signal is kept and
+# raised again as the section ends. Blocking the signal with pthread_sigmask is not enough: the
+# kernel may deliver it to another thread (OpenMP's, numpy's), and Python then runs the handler in
+# the main thread at once, mask or not.
+_HELD = [0]
+_PENDING: list[int] = []
+
+
+def defer_signal(signum: int) -> bool:
+    """For a signal handler: True (and the signal kept) when it arrives inside `_signals_held`."""
+    if _HELD[0]:
+        _PENDING.append(signum)
+        return True
+    return False
+
+
 @contextlib.contextmanager
 def _signals_held():
-    """Block SIGINT, SIGTERM and SIGHUP for the block (where the platform can); they arrive after it."""
-    held = [getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name)]
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
-        return
-    previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    """Hold off the handlers that consult defer_signal for the block; a held signal is raised after it."""
+    _HELD[0] += 1
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        _HELD[0] -= 1
+        if not _HELD[0] and _PENDING:
+            signum = _PENDING[0]
+            _PENDING.clear()
+            signal.raise_signal(signum)
 
 
 def remove_temporaries() -> None:

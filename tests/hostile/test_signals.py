@@ -124,3 +124,32 @@ def test_handlers_are_restored(tmp_path):
     before = {s: signal.getsignal(s) for s in SIGNALS}
     run_cli(["build", "builtin:teaching", "--json", "--no-metrics", "--impl", "vectorized"], tmp_path)
     assert {s: signal.getsignal(s) for s in SIGNALS} == before
+
+
+def test_a_signal_inside_a_writes_bookkeeping_is_raised_after_it():
+    """The window between creating a temporary file and recording it (files._signals_held): a
+    signal there is kept and raised again when the window closes, so the unwinding that follows
+    finds the file recorded and removes it. Blocking the signal alone would not do: the kernel may
+    hand it to another thread, and Python runs the handler in the main thread regardless."""
+    import signal as sig
+
+    from ploc.reference.spec import files
+
+    seen = []
+
+    def handler(signum, frame):
+        if files.defer_signal(signum):
+            seen.append("held")
+            return
+        seen.append("raised")
+        raise KeyboardInterrupt
+
+    previous = sig.signal(sig.SIGHUP, handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with files._signals_held():
+                sig.raise_signal(sig.SIGHUP)
+                seen.append("section finished")
+    finally:
+        sig.signal(sig.SIGHUP, previous)
+    assert seen == ["held", "section finished", "raised"]
