@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 SEQ, VEC, COL = "ploc.reference.spec.sequential", "ploc.reference.spec.vectorized", "ploc.reference.spec.collapse"
 GEO, MOR, CFG = "ploc.reference.spec.geometry", "ploc.reference.spec.morton", "ploc.reference.spec.config"
+BVH = "ploc.reference.spec.bvh"
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,11 @@ MUTANTS = [
          "size_scale = quantisation_scale(box_size(d[0], d[1], d[2]), SIZE_BITS[morton_bits] - 1)"),)),
     Mutant("quantisation-scale-minus-one", "cells scaled by (2^k - 1) / extent instead of 2^k / extent", (
         (MOR, "scale = F32(2.0**k) / extent", "scale = F32(2.0**k - 1) / extent"),)),
+    # The reported metric: no build reads it, so only the SAH oracle can see these.
+    Mutant("sah-root-area-twice", "the SAH cost divided by the root's surface area twice", (
+        (BVH, "return total / root if root > 0", "return total / root / root if root > 0"),)),
+    Mutant("sah-no-ct", "the SAH cost forgets c_T on the interior nodes", (
+        (BVH, "math.fsum(c_t * area[~leaf])", "math.fsum(area[~leaf])"),)),
 ]
 
 BY_NAME = {m.name: m for m in MUTANTS}

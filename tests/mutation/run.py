@@ -28,7 +28,8 @@ from tests.mutation.mutants import MUTANTS
 
 ROOT = Path(__file__).resolve().parents[2]
 INDEPENDENT = ["tests/test_trace_checker.py", "tests/test_oracle.py", "tests/test_golden.py",
-               "tests/test_properties.py::test_every_run_follows_the_rules", "tests/test_termination.py"]
+               "tests/test_properties.py::test_every_run_follows_the_rules", "tests/test_termination.py",
+               "tests/oracles/test_sah_oracle.py"]
 EXECUTIONS = "sequential,vectorized"
 
 
