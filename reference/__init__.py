@@ -4,10 +4,12 @@
     result = build(load_scene("builtin:city"), Config(radius=14, leaves="adaptive"), impl="vectorized")
     result.bvh.digest(), result.sah_cost(), result.iterations
 
-The folders draw the layers (design.md, "Layers"; `make contracts` checks them):
+The folders draw the layers (docs/design.md, "Layers"; `make contracts` checks them):
     spec/    the specification and the data model: float32 formulas, Morton codes, the sequential
              and vectorized builds, the collapse, Config, the BVH, the trace, the validator, the
-             comparison and the scene contract. Imports numpy and nothing of ours above it.
+             comparison and the scene contract. Imports numpy and nothing of ours above it; no I/O.
+    io/      the file boundary: declared limits, regular inputs, atomic writes, signals during a
+             write, the archive container, trace and BVH files.
     tools/   the tools around the spec: the build entry point with its plan and execution
              registry, scene loaders, baselines, metrics, bench, stress, Embree, refit.
     cli/     `ploc`, the one layer that imports everyone (executions, viz, lessons).
@@ -32,6 +34,8 @@ _EXPORTS = {
     "BuildResult": "ploc.reference.tools.build", "build": "ploc.reference.tools.build",
     "primitive_boxes": "ploc.reference.tools.build",
     "load_scene": "ploc.reference.tools.scenes",
+    "load_trace": "ploc.reference.io.traces", "save_trace": "ploc.reference.io.traces",
+    "load_bvh": "ploc.reference.io.traces", "save_bvh": "ploc.reference.io.traces",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]

@@ -25,6 +25,7 @@ from ploc.reference.cli.main import main
 from ploc.reference.spec.compare import compare_traces
 from ploc.reference.spec.errors import PlocError
 from ploc.reference.spec.trace import Trace
+from ploc.reference.io import load_trace, save_trace
 
 from conftest import scene
 
@@ -48,7 +49,7 @@ def teaching(tmp_path_factory) -> Path:
     from ploc.reference import build
 
     path = tmp_path_factory.mktemp("egui") / "teaching.trace"
-    build(scene("builtin:teaching"), Config(leaves="adaptive"), impl="vectorized", record=True).trace.save(path)
+    save_trace(build(scene("builtin:teaching"), Config(leaves="adaptive"), impl="vectorized", record=True).trace, path)
     return path
 
 
@@ -62,7 +63,7 @@ def test_fixture_traces_are_what_the_reference_writes_now(teaching):
     fixture = FIXTURES / "teaching.trace"
     if not fixture.is_file():
         pytest.fail(f"{fixture} is missing: `make test` writes it (make egui-fixtures)")
-    assert compare_traces(Trace.load(fixture), Trace.load(teaching)) is None
+    assert compare_traces(load_trace(fixture), load_trace(teaching)) is None
 
 
 def test_ploc_debug_check_opens_the_trace(binary, teaching, capfd):
@@ -76,7 +77,7 @@ def test_ploc_debug_diffs_two_traces(binary, teaching, tmp_path, capfd):
     from ploc.reference import Config
     from ploc.reference import build
 
-    build(scene("builtin:teaching"), Config(leaves="adaptive", radius=2), impl="vectorized", record=True).trace.save(other)
+    save_trace(build(scene("builtin:teaching"), Config(leaves="adaptive", radius=2), impl="vectorized", record=True).trace, other)
     assert main(["debug", str(teaching), str(other), "--check", "--no-build"]) == 1
     assert "first divergence at step input: config is" in capfd.readouterr().out
 
@@ -129,11 +130,11 @@ CASES = {
 def test_first_divergence_matches_compare_py(binary, teaching, tmp_path, case):
     """`ploc-debugger --first-divergence --json` finds what compare.py finds, field for field,
     and prints the same message."""
-    a = Trace.load(teaching)
+    a = load_trace(teaching)
     b = _tampered(a, CASES[case])
     path_b = tmp_path / "b.trace"
-    b.save(path_b)
-    expected = compare_traces(a, Trace.load(path_b))
+    save_trace(b, path_b)
+    expected = compare_traces(a, load_trace(path_b))
     done = run_binary(binary, teaching, path_b, "--first-divergence", "--json")
     assert done.returncode == (0 if expected is None else 1), done.stderr
     got = json.loads(done.stdout)

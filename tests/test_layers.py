@@ -1,4 +1,4 @@
-"""The house plan holds: the import layers of design.md and the one `ploc` namespace.
+"""The house plan holds: the import layers of docs/design.md and the one `ploc` namespace.
 
 The contracts live in pyproject.toml ([tool.importlinter]); `lint-imports` (import-linter, a real
 tool for exactly this) checks them on the import graph of the installed `ploc` packages, so a spec
@@ -30,6 +30,82 @@ def test_import_contracts_are_kept():
     assert "0 broken" in result.stdout, result.stdout[-2000:]
 
 
+def _python_files_outside_packages() -> list[str]:
+    """Python files of the four folders that no package holds (import-linter would not see them)."""
+    outside = []
+    for folder in TOP_LEVEL.values():
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            rel = path.relative_to(ROOT)
+            if any(part in ("target", "__pycache__", "build") or part.startswith(".") for part in rel.parts):
+                continue
+            parents = rel.parents[:-2]  # the folders between the top-level folder and the file
+            if any(not (ROOT / p / "__init__.py").is_file() for p in parents):
+                outside.append(str(rel))
+    return outside
+
+
+def test_every_python_file_is_inside_a_package_the_contracts_see():
+    assert _python_files_outside_packages() == []
+
+
+def _import_circles() -> list[list[str]]:
+    """Strongly connected groups of modules in grimp's graph (imports inside functions included)."""
+    import grimp
+
+    graph = grimp.build_graph("ploc", cache_dir=None)
+    imports = {m: sorted(graph.find_modules_directly_imported_by(m)) for m in graph.modules}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    circles = []
+    for root in sorted(imports):
+        if root in index:
+            continue
+        # Tarjan's algorithm without recursion: (module, position in its import list)
+        work = [(root, 0)]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            module, i = work[-1]
+            if i < len(imports[module]):
+                work[-1] = (module, i + 1)
+                other = imports[module][i]
+                if other not in index:
+                    index[other] = low[other] = len(index)
+                    stack.append(other)
+                    on_stack.add(other)
+                    work.append((other, 0))
+                elif other in on_stack:
+                    low[module] = min(low[module], index[other])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[module])
+            if low[module] == index[module]:
+                group = []
+                while True:
+                    other = stack.pop()
+                    on_stack.discard(other)
+                    group.append(other)
+                    if other == module:
+                        break
+                if len(group) > 1:
+                    circles.append(sorted(group))
+    return circles
+
+
+def test_no_module_imports_itself_around_a_circle():
+    assert _import_circles() == []
+
+
+def test_the_layer_picture_is_drawn_from_the_import_graph():
+    out = subprocess.run([sys.executable, str(ROOT / "docs" / "tools" / "layers.py"), "--check"],
+                         capture_output=True, text=True, timeout=300, cwd=ROOT)
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
 def test_the_wheel_maps_every_folder_under_ploc():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["scikit-build"]
     assert config["wheel"]["packages"] == {name.replace(".", "/"): folder for name, folder in TOP_LEVEL.items()}
@@ -49,7 +125,7 @@ def test_a_built_wheel_installs_only_ploc_with_the_native_module(tmp_path):
     assert {n.split("/")[0] for n in names} == {"ploc", dist_info}
     assert any(re.fullmatch(r"ploc/gpu/cuda/_ploc_native\..*\.so", n) for n in names), "no native module"
     assert "ploc/gpu/gl/shaders/nearest_neighbours.comp" in names
-    assert "ploc/lessons/02_agglomerative_clustering/lesson.md" in names
+    assert "ploc/lessons/lesson02_agglomerative_clustering/lesson.md" in names
     assert not any("/egui/" in n or "__pycache__" in n for n in names)
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
@@ -75,7 +151,8 @@ def test_the_spec_imports_no_tool_at_run_time():
     code = ("import sys, pkgutil, importlib, ploc.reference.spec as s\n"
             "for m in pkgutil.iter_modules(s.__path__): importlib.import_module('ploc.reference.spec.' + m.name)\n"
             "bad = sorted(n for n in sys.modules if n.startswith(('ploc.reference.tools', 'ploc.reference.cli',"
-            " 'ploc.gpu', 'ploc.viz', 'ploc.lessons', 'matplotlib', 'trimesh', 'pyvista')))\n"
+            " 'ploc.reference.io', 'ploc.gpu', 'ploc.viz', 'ploc.lessons', 'matplotlib', 'trimesh', 'pyvista',"
+            " 'zipfile', 'tempfile')))\n"
             "print(bad)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd="/")
     assert out.returncode == 0, out.stderr

@@ -32,6 +32,7 @@ from ploc.reference.tools.build import primitive_boxes
 from ploc.reference.cli.main import main as ploc
 from ploc.reference.spec.compare import compare_traces
 from ploc.reference.spec.trace import TraceRecorder
+from ploc.reference.io import load_trace
 
 EXERCISES = [x for x in LESSONS if x.exercise]
 WRONG = LESSONS_ROOT / "solutions" / "wrong"
@@ -433,7 +434,7 @@ def test_save_trace_writes_runs_that_view_compare_and_debug_open(tmp_path, capsy
     text = capsys.readouterr().out
     reference = tmp_path / "mine.reference.trace"
     assert f"ploc compare {reference} {out}" in text and f"ploc view {out}" in text and f"ploc debug {reference} {out}" in text
-    mine, ref = Trace.load(out), Trace.load(reference)
+    mine, ref = load_trace(out), load_trace(reference)
     assert mine.meta["execution"].startswith("lesson 3") and mine.meta["primitives"] == ref.meta["primitives"]
     assert ploc(["view", str(out), "--step", "search:0", "--cluster", "21", "--save", str(tmp_path / "v.png")]) == 0
     assert (tmp_path / "v.png").stat().st_size > 10_000

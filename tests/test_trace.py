@@ -12,6 +12,7 @@ import pytest
 from ploc.reference import Config, Trace, TraceError, load_scene
 from ploc.reference import build
 from ploc.reference.spec.compare import compare_traces
+from ploc.reference.io import load_trace, save_trace
 
 
 @pytest.fixture(scope="module")
@@ -20,8 +21,8 @@ def trace():
 
 
 def test_round_trip(tmp_path, trace):
-    path = trace.save(tmp_path / "room.trace")
-    again = Trace.load(path)
+    path = save_trace(trace, tmp_path / "room.trace")
+    again = load_trace(path)
     assert compare_traces(trace, again) is None
     assert again.meta["digest"] == trace.bvh().digest()
     assert set(again.arrays) == set(trace.arrays)
@@ -30,7 +31,7 @@ def test_round_trip(tmp_path, trace):
 
 def test_readable_without_python_specific_formats(tmp_path, trace):
     """The file is a plain zip: meta.json plus .npy arrays (no pickles, no floats as text)."""
-    path = trace.save(tmp_path / "room.trace")
+    path = save_trace(trace, tmp_path / "room.trace")
     with zipfile.ZipFile(path) as z:
         names = set(z.namelist())
         meta = json.loads(z.read("meta.json"))
@@ -70,27 +71,27 @@ def test_compare_different_configs():
 
 
 def test_truncated_and_corrupt_files(tmp_path, trace):
-    path = trace.save(tmp_path / "room.trace")
+    path = save_trace(trace, tmp_path / "room.trace")
     data = path.read_bytes()
     (tmp_path / "cut.trace").write_bytes(data[: len(data) // 2])
     with pytest.raises(TraceError, match="cut.trace"):
-        Trace.load(tmp_path / "cut.trace")
+        load_trace(tmp_path / "cut.trace")
     (tmp_path / "junk.trace").write_bytes(b"not a zip at all")
     with pytest.raises(TraceError, match="junk.trace"):
-        Trace.load(tmp_path / "junk.trace")
+        load_trace(tmp_path / "junk.trace")
     with pytest.raises(TraceError, match="not found"):
-        Trace.load(tmp_path / "missing.trace")
+        load_trace(tmp_path / "missing.trace")
 
 
 def test_newer_version_is_refused(tmp_path, trace):
     newer = Trace(dict(trace.meta, version=2), trace.arrays)
-    path = newer.save(tmp_path / "v2.trace")
+    path = save_trace(newer, tmp_path / "v2.trace")
     with pytest.raises(TraceError, match="version 2 is newer"):
-        Trace.load(path)
+        load_trace(path)
 
 
 def test_failed_write_leaves_no_file(tmp_path, trace):
     bad = Trace(trace.meta, dict(trace.arrays, broken=np.array([object()])))
     with pytest.raises(ValueError):
-        bad.save(tmp_path / "half.trace")
+        save_trace(bad, tmp_path / "half.trace")
     assert list(tmp_path.iterdir()) == []

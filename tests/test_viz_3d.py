@@ -13,6 +13,7 @@ from conftest import cached_build
 from ploc.reference.cli.main import main
 from ploc.viz import pyvista3d
 from ploc.viz.steps import steps
+from ploc.reference.io import save_trace
 
 
 def trace_of(spec):
@@ -53,7 +54,7 @@ def test_primitive_colours_follow_the_clusters():
 
 
 def test_ploc_render_cli(tmp_path, capsys, monkeypatch):
-    path = trace_of("builtin:city").save(tmp_path / "c.trace")
+    path = save_trace(trace_of("builtin:city"), tmp_path / "c.trace")
     code = main(["render", str(path), "-o", str(tmp_path / "c.png"), "--panels", "boxes", "--tree", "bvh",
                  "--depth", "3", "--json"])
     report = json.loads(capsys.readouterr().out)
@@ -72,7 +73,7 @@ def test_rerun_recording_holds_every_step(tmp_path, capsys):
     from rerun.chunk import RrdReader
 
     trace = trace_of("builtin:teaching")
-    path = trace.save(tmp_path / "t.trace")
+    path = save_trace(trace, tmp_path / "t.trace")
     assert main(["rerun", str(path), "-o", str(tmp_path / "t.rrd"), "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     rows = {}
@@ -85,7 +86,7 @@ def test_rerun_recording_holds_every_step(tmp_path, capsys):
 
 
 def test_rerun_missing_is_a_clear_error(tmp_path, capsys, monkeypatch):
-    path = trace_of("builtin:teaching").save(tmp_path / "t.trace")
+    path = save_trace(trace_of("builtin:teaching"), tmp_path / "t.trace")
     monkeypatch.setitem(sys.modules, "rerun", None)  # import rerun now raises ImportError
     assert main(["rerun", str(path), "-o", str(tmp_path / "t.rrd")]) == 2
     err = capsys.readouterr().err

@@ -15,12 +15,13 @@ from conftest import cached_build  # noqa: E402
 from ploc.reference.cli.main import main  # noqa: E402
 from ploc.viz.animate import count_frames, frame_steps  # noqa: E402
 from ploc.viz.steps import Step, steps  # noqa: E402
+from ploc.reference.io import save_trace
 
 
 @pytest.fixture(scope="module")
 def trace_file(tmp_path_factory):
     trace = cached_build("builtin:copies:n=16", "vectorized", 14, "robust", "adaptive").trace
-    return trace, trace.save(tmp_path_factory.mktemp("anim") / "copies.trace")
+    return trace, save_trace(trace, tmp_path_factory.mktemp("anim") / "copies.trace")
 
 
 def animate(capsys, *argv):

@@ -22,6 +22,7 @@ from ploc.reference.spec import morton  # noqa: E402
 from ploc.viz import style  # noqa: E402
 from ploc.viz import views as viewlib  # noqa: E402
 from ploc.viz.steps import Step  # noqa: E402
+from ploc.reference.io import save_trace
 
 
 def draw(view, trace, step, **options):
@@ -194,7 +195,7 @@ def test_the_collapse_view_shades_the_collapsed_subtrees_and_writes_both_costs(t
 def test_ploc_view_draws_the_new_views_from_the_command_line(teaching, tmp_path, capsys):
     from ploc.reference.cli.main import main
 
-    path = teaching.save(tmp_path / "t.trace")
+    path = save_trace(teaching, tmp_path / "t.trace")
     png = tmp_path / "v.png"
     assert main(["view", str(path), "--step", "nearest_neighbours:2", "--views", "codes,zorder,tree,window",
                  "--primitive", "5", "--heights", "area", "--cluster", "0", "--save", str(png)]) == 0

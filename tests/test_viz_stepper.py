@@ -17,6 +17,7 @@ from ploc.viz import notebook
 from ploc.viz.stepper import Stepper  # noqa: E402
 from ploc.viz.steps import Step, describe  # noqa: E402
 from ploc.viz.tracedata import data  # noqa: E402
+from ploc.reference.io import save_trace
 
 
 @pytest.fixture(scope="module")
@@ -131,7 +132,7 @@ def test_notebook_viewer_without_ipywidgets(trace, monkeypatch, capsys):
 
 
 def test_ploc_view_saves_a_step_and_refuses_without_a_display(trace, tmp_path, capsys, monkeypatch):
-    path = trace.save(tmp_path / "t.trace")
+    path = save_trace(trace, tmp_path / "t.trace")
     assert main(["view", str(path), "--step", "mutual_merges:1", "--save", str(tmp_path / "v.png")]) == 0
     assert (tmp_path / "v.png").read_bytes()[:4] == b"\x89PNG" and "mutual merges" in capsys.readouterr().out
     assert main(["view", str(path), "--step", "merge:1", "--save", str(tmp_path / "v.png")]) == 0, "an alias"

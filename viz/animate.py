@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ploc.reference.spec.files import atomic_path
+from ploc.reference.io.files import atomic_path
 from ploc.reference.spec.errors import PlocError
 
 from ploc.viz import views as viewlib

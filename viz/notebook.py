@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ploc.viz.stepper import INTERACTIVE_VIEWS, Stepper
+from ploc.reference.io import load_trace
 
 LIVE_BACKENDS = ("ipympl", "widget", "nbagg", "qt", "tk", "gtk", "wx", "macosx")
 
@@ -47,7 +48,7 @@ def view(trace, views=INTERACTIVE_VIEWS, step=0, **options):
     from ploc.reference.spec.trace import Trace
 
     if isinstance(trace, (str, Path)):
-        trace = Trace.load(trace)
+        trace = load_trace(trace)
     if live_backend():
         import matplotlib.pyplot as plt
 

@@ -21,7 +21,7 @@ import os
 
 import numpy as np
 
-from ploc.reference.spec.files import atomic_path
+from ploc.reference.io.files import atomic_path
 from ploc.reference.spec.errors import PlocError
 
 from ploc.viz.steps import iteration_shown

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ploc.reference.spec.files import atomic_path
+from ploc.reference.io.files import atomic_path
 from ploc.reference.spec.errors import PlocError
 
 from ploc.viz.neighbours import _subsample

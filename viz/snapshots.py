@@ -52,7 +52,7 @@ def save_snapshots(trace, path, count: int = 4, axes=(0, 1)):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ploc.reference.spec.files import atomic_path
+    from ploc.reference.io.files import atomic_path
     picks = snapshot_iterations(trace, count)
     fig, axs = plt.subplots(1, max(len(picks), 1), figsize=(3.2 * max(len(picks), 1), 3.4), squeeze=False)
     for ax, k in zip(axs[0], picks):

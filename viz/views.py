@@ -175,7 +175,7 @@ def save_step(trace, step: Step, path, views=DEFAULT_VIEWS, dpi: int = 110, **op
     """A PNG of `views` at `step` (headless)."""
     from matplotlib.figure import Figure
 
-    from ploc.reference.spec.files import atomic_path
+    from ploc.reference.io.files import atomic_path
     fig = Figure(figsize=figure_size(len(views), views))
     drawn = render(fig, trace, step, views, **options)
     with atomic_path(path) as tmp:

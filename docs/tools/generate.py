@@ -38,7 +38,7 @@ from matplotlib.figure import Figure  # noqa: E402
 import ploc.lessons  # noqa: E402
 from ploc.reference import Config, load_scene
 from ploc.reference import build
-from ploc.reference.spec.files import atomic_path
+from ploc.reference.io.files import atomic_path
 DEFAULT_OUT = ROOT / "docs" / "generated"
 
 

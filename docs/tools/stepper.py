@@ -25,7 +25,7 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from ploc.reference.spec.files import atomic_path
+from ploc.reference.io.files import atomic_path
 from ploc.viz import views as viewlib
 
 HERE = Path(__file__).resolve().parent

@@ -29,4 +29,4 @@ done
 command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version --format=csv,noheader || true
 PY=${PYTHON:-python3}
 [ -z "${PYTHON:-}" ] && [ -x .venv/bin/python ] && .venv/bin/python -c "import moderngl" 2>/dev/null && PY=.venv/bin/python
-exec "$PY" -m ploc.gpu.gl.device_check --out "${OUT:-out/device-check}" "$@"
+exec "$PY" -m ploc.reference.cli.programs.gl_device_check --out "${OUT:-out/device-check}" "$@"

@@ -93,7 +93,7 @@ def run_bench(args) -> int:
         json_path = report.write_json(out / "bench.json", info, settings.to_json(), rows, unavailable)
     pictures = [] if args.no_plots else plots.write_plots(rows, info, out)
     if args.markdown:
-        from ploc.reference.spec.files import atomic_path
+        from ploc.reference.io.files import atomic_path
         with atomic_path(args.markdown) as tmp:
             tmp.write_text(report.markdown(rows, info) + "\n")
     if args.json:
@@ -115,7 +115,7 @@ def run_bench(args) -> int:
 def read_bench_json(path) -> dict:
     """A bench.json through the reading boundary (size, nesting) and checked against the fields the
     tables and plots use, so a hand-edited or foreign file is one clear error, not a crash."""
-    from ploc.reference.spec.files import json_kind, read_json
+    from ploc.reference.io.files import json_kind, read_json
     from ploc.reference.spec.errors import TraceError
     from ploc.reference.tools.bench import plots, report
 

@@ -10,10 +10,10 @@ from rich.table import Table
 from ploc.reference.spec.errors import ConfigError
 
 from ploc.reference.tools.build import build
-from ploc.reference.spec.bvh import save_bvh
 from ploc.reference.tools.refit import DEFAULT_THRESHOLD, DEFORMATIONS
 from ploc.reference.tools.scenes import load_scene
 from ploc.reference.spec.validate import validate
+from ploc.reference.io import save_bvh, save_trace
 from ploc.reference.cli.common import (add_build_options, auto_from, check_outputs, check_paper_ties,
                                       check_paper_ties_spec, check_scene_arg, cluster_progress, config_from, emit_json)
 
@@ -75,7 +75,7 @@ def build_report(scene, args, trace_path=None) -> tuple[dict, object]:
 
         report["metrics"] = tree_metrics(scene, result)
     if trace_path is not None:
-        report["trace"] = str(result.trace.save(trace_path))
+        report["trace"] = str(save_trace(result.trace, trace_path))
     return report, result
 
 
@@ -136,8 +136,8 @@ def run_build(args) -> int:
 
 def run_animation(args) -> int:
     """Build frame 0, then refit or rebuild each next frame; one table row per frame."""
-    from ploc.reference.spec.limits import MAX_FRAMES, MAX_PRIMITIVES
-    from ploc.reference.spec.files import check_output_path
+    from ploc.reference.io.limits import MAX_FRAMES, MAX_PRIMITIVES
+    from ploc.reference.io.files import check_output_path
     from ploc.reference.tools.refit import build_animation, deformed, load_animation
 
     for option, given in (("--trace", args.trace), ("--explain", args.explain), ("--metrics", args.metrics)):

@@ -31,7 +31,7 @@ def add_build_options(p) -> None:
 def check_outputs(*paths_and_options, inputs=()) -> None:
     """Check each given (path, option) output before any work: a file name, not a folder or a
     special file, not one of `inputs`, no two options naming the same file (files.check_output_path)."""
-    from ploc.reference.spec.files import check_output_path, note_input
+    from ploc.reference.io.files import check_output_path, note_input
     from ploc.reference.spec.errors import PlocError
 
     for path in inputs:
@@ -50,8 +50,8 @@ def check_outputs(*paths_and_options, inputs=()) -> None:
 
 def check_source_file(path: str) -> None:
     """A learner's Python file through the reading boundary: a regular file of bounded size, UTF-8."""
-    from ploc.reference.spec.limits import MAX_SOURCE_BYTES
-    from ploc.reference.spec.files import regular_input
+    from ploc.reference.io.limits import MAX_SOURCE_BYTES
+    from ploc.reference.io.files import regular_input
     from ploc.reference.spec.errors import PlocError
 
     file = regular_input(path, PlocError, "Python file")
@@ -76,7 +76,7 @@ def check_paper_ties(scene, config) -> None:
         return
     import numpy as np
 
-    from ploc.reference.spec.limits import MAX_PAPER_TIES
+    from ploc.reference.io.limits import MAX_PAPER_TIES
     from ploc.reference.spec.errors import ConfigError
 
     limit = MAX_PAPER_TIES.value
@@ -116,7 +116,7 @@ def check_paper_ties_spec(spec: str, args) -> None:
         return
     count = identical_primitives(spec)
     if count is not None:
-        from ploc.reference.spec.limits import MAX_PAPER_TIES
+        from ploc.reference.io.limits import MAX_PAPER_TIES
         from ploc.reference.spec.errors import ConfigError
 
         limit = MAX_PAPER_TIES.value

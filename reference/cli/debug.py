@@ -68,7 +68,7 @@ def debugger_binary(build: bool = True, crate: Path = CRATE, binary: Path = BINA
 
 def run_debug(args) -> int:
     traces = [args.trace] + ([args.trace_b] if args.trace_b else [])
-    from ploc.reference.spec.files import regular_input
+    from ploc.reference.io.files import regular_input
     for t in traces:
         regular_input(t, TraceError, "trace file")  # a FIFO or a folder is refused here, not by the debugger
     if not args.check and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):

@@ -14,10 +14,10 @@ from rich.console import Console
 from rich.table import Table
 
 from ploc.reference.tools.build import build
-from ploc.reference.spec.bvh import save_bvh
 from ploc.reference.spec.config import Config
 from ploc.reference.tools.scenes import DEFAULT_SCENE, load_scene
 from ploc.reference.spec.validate import validate
+from ploc.reference.io import save_bvh, save_trace
 
 
 def register(sub) -> None:
@@ -48,10 +48,10 @@ def run_demo(args) -> int:
         save_bvh(out / f"{stem}-{leaves}.bvh", result.bvh,
                  {"config": config.to_json(), "execution": "vectorized", "scene": scene.name})
         if leaves == "1":
-            result.trace.save(out / f"{stem}.trace")
+            save_trace(result.trace, out / f"{stem}.trace")
             trace = result.trace
         else:
-            result.trace.save(out / f"{stem}-adaptive.trace")
+            save_trace(result.trace, out / f"{stem}-adaptive.trace")
             adaptive = result.trace
     console.print(table)
     picture = save_snapshots(trace, out / f"{stem}-clusters.png")

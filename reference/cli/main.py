@@ -33,7 +33,7 @@ class Interrupted(BaseException):
 
 
 def _raise_interrupted(signum, frame):
-    from ploc.reference.spec.files import defer_signal
+    from ploc.reference.io.signals import defer_signal
 
     if defer_signal(signum):  # inside a write's bookkeeping: raised again when it is done
         return
@@ -69,6 +69,9 @@ def parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for module in SUBCOMMANDS:
         module.register(sub)
+    # A subcommand that runs other commands in this process (stress's hostile files) takes the
+    # entry point from here, so no subcommand imports this module back.
+    p.set_defaults(cli=main)
     return p
 
 
@@ -86,7 +89,7 @@ def _safe_streams() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     _safe_streams()
-    from ploc.reference.spec.files import guarding_inputs, remove_temporaries
+    from ploc.reference.io.files import guarding_inputs, remove_temporaries
     try:
         with _signals_unwind(), guarding_inputs():
             args = parser().parse_args(argv)

@@ -60,15 +60,13 @@ def run_stress(args) -> int:
     cases = selected_cases(args.case, args.group)
     with _progress(len(cases) * len(impls), enabled=not args.json) as step:
         results = run_cases(cases, impls, progress=lambda case, impl: step(f"{case.name} / {impl}"))
-    from ploc.reference.cli.main import main
-
-    files = None if args.no_files else [hostile.check_file(case, cli=main) for case in hostile.FILES]
+    files = None if args.no_files else [hostile.check_file(case, cli=args.cli) for case in hostile.FILES]
     fuzz = hostile.fuzz(args.fuzz) if args.fuzz > 0 else None
     document = report.to_json(results, impls, files, fuzz)
     ok = report.passed(results, files, fuzz, allow_refused=args.allow_refused)
     document["ok"] = ok
     if args.output:
-        from ploc.reference.spec.files import atomic_path
+        from ploc.reference.io.files import atomic_path
         with atomic_path(args.output) as tmp:
             tmp.write_text(json.dumps(document, indent=1, sort_keys=True))
     if args.json:
@@ -98,7 +96,7 @@ def _run_bench(args) -> int:
         options["triangles"] = args.triangles
     document = module.run(progress=not args.json, **options)
     if args.output:
-        from ploc.reference.spec.files import atomic_path
+        from ploc.reference.io.files import atomic_path
         with atomic_path(args.output) as tmp:
             tmp.write_text(json.dumps(document, indent=1, sort_keys=True))
     if args.json:

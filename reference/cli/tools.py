@@ -5,12 +5,13 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
-from ploc.reference.spec.bvh import load_bvh, sah_cost
+from ploc.reference.spec.bvh import sah_cost
 from ploc.reference.spec.compare import compare_traces
 from ploc.reference.tools.scenes import describe_builtins, load_scene, shared_scene_paths
 from ploc.reference.spec.trace import Trace
 from ploc.reference.spec.validate import validate
 from ploc.reference.cli.common import emit_json
+from ploc.reference.io import load_bvh, load_trace
 
 
 def register(sub) -> None:
@@ -32,7 +33,7 @@ def register(sub) -> None:
 
 
 def run_compare(args) -> int:
-    a, b = Trace.load(args.trace_a), Trace.load(args.trace_b)
+    a, b = load_trace(args.trace_a), load_trace(args.trace_b)
     divergence = compare_traces(a, b)
     if args.json:
         emit_json({"identical": divergence is None,

@@ -11,6 +11,7 @@ from __future__ import annotations
 from ploc.reference.spec.errors import PlocError
 from ploc.reference.spec.trace import Trace
 from ploc.reference.cli.common import check_outputs, emit_json
+from ploc.reference.io import load_trace
 
 AXES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 DPI_RANGE = (10, 600)  # 600 dpi frames of the default figure are 2760 x 3360 pixels, 37 MB each
@@ -80,7 +81,7 @@ def run_view(args) -> int:
     from ploc.viz.stepper import INTERACTIVE_VIEWS, Stepper
 
     check_outputs((args.save, "--save"), inputs=[args.trace])
-    trace = Trace.load(args.trace)
+    trace = load_trace(args.trace)
     views = viewlib.parse_views(args.views) if args.views else INTERACTIVE_VIEWS
     step = int(args.step) if args.step.isdigit() else args.step
     if isinstance(step, int):
@@ -91,7 +92,7 @@ def run_view(args) -> int:
             raise PlocError(f"--step {step} is out of range: {args.trace} has steps 0 .. {count - 1}")
     if args.save:
         stepper = Stepper(trace, views=views, controls=False, step=step, **_options(args))
-        from ploc.reference.spec.files import atomic_path
+        from ploc.reference.io.files import atomic_path
         with atomic_path(args.save) as tmp:
             stepper.fig.savefig(tmp, dpi=100, format="png")
         print(f"wrote {args.save}  ({stepper.title.splitlines()[0]})")
@@ -120,7 +121,7 @@ def run_animate(args) -> int:
     check_outputs((args.output, "--output"), inputs=[args.trace])
     if not DPI_RANGE[0] <= args.dpi <= DPI_RANGE[1]:  # memory grows as dpi^2: bounded before any figure
         raise PlocError(f"--dpi must be in {DPI_RANGE[0]} .. {DPI_RANGE[1]}, got {args.dpi}")
-    trace = Trace.load(args.trace)
+    trace = load_trace(args.trace)
     views = viewlib.parse_views(args.views) if args.views else viewlib.DEFAULT_VIEWS
     report = animate(trace, args.output, views=views, fps=args.fps, max_frames=args.max_frames, dpi=args.dpi,
                      detail=args.detail, **_options(args))
@@ -136,7 +137,7 @@ def run_render(args) -> int:
     from ploc.viz import pyvista3d
 
     check_outputs((args.output, "--output"), inputs=[args.trace])
-    trace = Trace.load(args.trace)
+    trace = load_trace(args.trace)
     # Checked here, before pyvista starts a render window (seconds), as the 3D module checks them too.
     if args.iteration is not None and not 0 <= args.iteration < max(trace.iterations, 1):
         raise PlocError(f"iteration {args.iteration} is out of range: the trace has {trace.iterations} "
@@ -159,7 +160,7 @@ def run_rerun(args) -> int:
     from ploc.viz.rerun_export import export
 
     check_outputs((args.output, "--output"), inputs=[args.trace])
-    report = export(Trace.load(args.trace), args.output)
+    report = export(load_trace(args.trace), args.output)
     if args.json:
         emit_json(report)
     else:

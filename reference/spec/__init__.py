@@ -1,4 +1,4 @@
-"""The specification and the data model (layer 1 of design.md): what every execution must agree on.
+"""The specification and the data model (the bottom layer, docs/design.md): what every execution must agree on.
 
     geometry.py    the float32 formulas, one evaluation order each, and the normalised frame
     morton.py      Morton codes: the frame, quantisation, interleaving, and the code layouts
@@ -8,12 +8,12 @@
     collapse.py    subtree collapsing, sequential and vectorized
     config.py      the one Config, and what each field costs and buys
     bvh.py, result.py  the canonical BVH and what an execution returns
-    trace.py, archive.py  the recorded run and its file format (a zip of .npy arrays and meta.json)
-    limits.py, files.py   the reading and writing boundary: declared limits, regular files, atomic writes
+    trace.py       the recorded run: its arrays, their schema check, the recorder (files: ploc.reference.io)
     validate.py, compare.py  the validator and the first-divergence comparison of two traces
     scene.py       the scene contract: `Scene` and `check_primitives`
     errors.py      the error types every layer raises
-Nothing here imports a tool, an execution, a visualizer or a lesson (a contract test checks it).
+Nothing here does I/O or imports the file boundary, a tool, an execution, a visualizer or a lesson
+(a contract test checks it).
 """
 
 __version__ = "0.1.0"  # the project version; ploc.reference re-exports it

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ploc.reference.spec.errors import TraceError
 from ploc.reference.spec.geometry import surface_area_f64
 
 ARRAYS = (("lo", "<f4"), ("hi", "<f4"), ("left", "<i4"), ("right", "<i4"),
@@ -107,30 +108,6 @@ def sah_cost(bvh: Bvh, c_t: float = 3.0, c_i: float = 2.0) -> float:
     return total / root if root > 0 and math.isfinite(root) else 0.0
 
 
-BVH_FORMAT = "ploc-bvh"
-BVH_VERSION = 1
-
-
-def save_bvh(path, bvh: Bvh, meta: dict | None = None):
-    """Write a BVH file: the canonical arrays plus meta (config, digest, execution)."""
-    from ploc.reference.spec.archive import write_archive
-    meta = dict(meta or {}, format=BVH_FORMAT, version=BVH_VERSION, digest=bvh.digest(),
-                primitives=bvh.primitive_count, nodes=bvh.node_count)
-    return write_archive(path, meta, bvh.arrays())
-
-
-def load_bvh(path) -> tuple[Bvh, dict]:
-    from ploc.reference.spec.archive import read_archive
-    from ploc.reference.spec.errors import TraceError
-
-    meta, arrays = read_archive(path, BVH_FORMAT, BVH_VERSION)
-    missing = [name for name, _ in ARRAYS if name not in arrays]
-    if missing:
-        raise TraceError(f"{path}: BVH file lacks arrays {', '.join(missing)}")
-    check_bvh_arrays(arrays, str(path))
-    return Bvh.from_arrays(arrays), meta
-
-
 def check_bvh_arrays(arrays: dict, source: str, prefix: str = "") -> None:
     """The canonical layout's schema, checked before a Bvh is made from a file (TraceError).
 
@@ -139,9 +116,6 @@ def check_bvh_arrays(arrays: dict, source: str, prefix: str = "") -> None:
     docstring), and leaf ranges inside prims. Whether the tree fits its scene (every primitive in
     one leaf, boxes exact) is the validator's question, not the reader's.
     """
-    from ploc.reference.spec.errors import TraceError
-    from ploc.reference.spec.trace import check_tree_links
-
     def fail(text):
         raise TraceError(f"{source}: {text}")
 
@@ -168,3 +142,37 @@ def check_bvh_arrays(arrays: dict, source: str, prefix: str = "") -> None:
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         fail(f"array {prefix}prims: entry {i} is {int(arrays['prims'][i])}, outside [0, {n})")
+
+
+def _fail(source: str, text: str):
+    raise TraceError(f"{source}: {text}")
+
+
+def _first(mask: np.ndarray) -> int:
+    return int(np.flatnonzero(mask)[0])
+
+
+def check_tree_links(left: np.ndarray, right: np.ndarray, name: str, source: str) -> None:
+    """Child links that form one tree rooted at 0: -1 on both sides for a leaf, else two children
+    with larger indices than their parent (so no cycle), each node but the root with one parent."""
+    m = len(left)
+    if m == 0:
+        _fail(source, f"array {name}/left is empty (a tree has a root)")
+    leaf = left < 0
+    if np.any(leaf != (right < 0)):
+        _fail(source, f"array {name}: node {_first(leaf != (right < 0))} has exactly one child")
+    own = np.arange(m)
+    for side, child in (("left", left), ("right", right)):
+        bad = ~leaf & ((child <= own) | (child >= m))
+        if bad.any():
+            i = _first(bad)
+            _fail(source, f"array {name}/{side}: node {i} has child {int(child[i])}, not in ({i}, {m}) "
+                          f"(a child index is larger than its parent's; a cycle or an out-of-range link)")
+        if np.any(leaf & (child != -1)):
+            i = _first(leaf & (child != -1))
+            _fail(source, f"array {name}/{side}: leaf {i} has child {int(child[i])}, expected -1")
+    parents = np.bincount(np.concatenate([left[~leaf], right[~leaf]]), minlength=m)
+    bad = parents[1:] != 1
+    if bad.any():
+        i = _first(bad) + 1
+        _fail(source, f"array {name}: node {i} has {int(parents[i])} parents (a tree gives each node but the root one)")

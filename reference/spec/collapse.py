@@ -26,7 +26,10 @@ import numpy as np
 
 from ploc.reference.spec.bvh import Bvh, ragged_arange
 from ploc.reference.spec.geometry import F32, surface_area, surface_area_xyz, to_frame
-from ploc.reference.spec.trace import STATE_INTERIOR, STATE_INVALID, STATE_LEAF
+
+# A binary node's state after the collapse (the trace's collapse/state): below a leaf, a collapsed
+# leaf, or an interior node of the collapsed tree.
+STATE_INVALID, STATE_INTERIOR, STATE_LEAF = 0, 1, 2
 
 INF = F32(np.inf)
 

@@ -79,8 +79,6 @@ def check_primitives(array: object, source: str) -> np.ndarray:
     except (ValueError, TypeError) as error:
         raise SceneError(f"{source}: not an array ({error})") from error
     check_layout(array.dtype, array.shape, source)
-    from ploc.reference.spec.limits import MAX_PRIMITIVES
-    MAX_PRIMITIVES.check(array.shape[0], source, "primitive count", SceneError)
     # May alias the input when it is already native C-contiguous; it is only read until the add.
     native = np.ascontiguousarray(array, dtype=np.float32)
     where = first_nonfinite(native)

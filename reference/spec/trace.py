@@ -28,15 +28,13 @@ iterations with an offsets array, so a million-primitive run stays a handful of 
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from ploc.reference.spec.archive import read_archive, write_archive
 from ploc.reference.spec.bvh import ARRAYS as BVH_ARRAYS
-from ploc.reference.spec.bvh import Bvh
+from ploc.reference.spec.bvh import Bvh, check_bvh_arrays, check_tree_links
+from ploc.reference.spec.collapse import STATE_INTERIOR, STATE_INVALID, STATE_LEAF  # noqa: F401 (the trace's collapse/state values)
 from ploc.reference.spec.config import Config
 from ploc.reference.spec.errors import TraceError
 
@@ -44,7 +42,6 @@ FORMAT = "ploc-trace"
 VERSION = 1
 ITERATION_FIELDS = ("clusters", "nn", "distance", "new_node", "next_position")
 COLLAPSE_FIELDS = ("primitives", "area", "cost_leaf", "cost_interior", "cost", "collapsible", "state", "new_id")
-STATE_INVALID, STATE_INTERIOR, STATE_LEAF = 0, 1, 2
 # Which step (steps.py) records each array: the trace is the steps' output, in their vocabulary.
 STEP_OF = {
     "frame/exponent": "boxes",
@@ -101,15 +98,6 @@ class Trace:
     def bvh(self) -> Bvh:
         return Bvh(**{name: self.arrays[f"bvh/{name}"] for name, _ in BVH_ARRAYS})
 
-    def save(self, path: str | os.PathLike) -> Path:
-        return write_archive(path, self.meta, self.arrays)
-
-    @classmethod
-    def load(cls, path: str | os.PathLike) -> "Trace":
-        """Read and check a trace file: any TraceError names the file and the first bad entry."""
-        meta, arrays = read_archive(path, FORMAT, VERSION)
-        check_trace(meta, arrays, os.fspath(path))
-        return cls(meta, arrays)
 
 
 # The schema every reader relies on (docs/trace-format.md): dtypes and lengths by N (primitives),
@@ -156,35 +144,8 @@ def _check_range(a: np.ndarray, low, high, name: str, source: str, what: str = "
         _fail(source, f"array {name}: {what} {i} is {int(a[i])}, outside [{int(lo)}, {int(hi)})")
 
 
-def check_tree_links(left: np.ndarray, right: np.ndarray, name: str, source: str) -> None:
-    """Child links that form one tree rooted at 0: -1 on both sides for a leaf, else two children
-    with larger indices than their parent (so no cycle), each node but the root with one parent."""
-    m = len(left)
-    if m == 0:
-        _fail(source, f"array {name}/left is empty (a tree has a root)")
-    leaf = left < 0
-    if np.any(leaf != (right < 0)):
-        _fail(source, f"array {name}: node {_first(leaf != (right < 0))} has exactly one child")
-    own = np.arange(m)
-    for side, child in (("left", left), ("right", right)):
-        bad = ~leaf & ((child <= own) | (child >= m))
-        if bad.any():
-            i = _first(bad)
-            _fail(source, f"array {name}/{side}: node {i} has child {int(child[i])}, not in ({i}, {m}) "
-                          f"(a child index is larger than its parent's; a cycle or an out-of-range link)")
-        if np.any(leaf & (child != -1)):
-            i = _first(leaf & (child != -1))
-            _fail(source, f"array {name}/{side}: leaf {i} has child {int(child[i])}, expected -1")
-    parents = np.bincount(np.concatenate([left[~leaf], right[~leaf]]), minlength=m)
-    bad = parents[1:] != 1
-    if bad.any():
-        i = _first(bad) + 1
-        _fail(source, f"array {name}: node {i} has {int(parents[i])} parents (a tree gives each node but the root one)")
-
-
 def check_trace(meta: dict, arrays: dict[str, np.ndarray], source: str) -> None:
     """Check a trace's meta and arrays against the format before anything reads them (TraceError)."""
-    from ploc.reference.spec.bvh import check_bvh_arrays
     from ploc.reference.spec.errors import ConfigError
 
     for key, kind in (("primitives", int), ("iterations", int), ("execution", str), ("digest", str), ("config", dict)):

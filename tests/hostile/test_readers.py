@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ploc.reference.spec import archive, files, limits
+from ploc.reference.io import archive, files, limits
 from ploc.reference.spec.errors import SceneError, TraceError
 from ploc.reference.tools.scenes import load_scene
 from ploc.reference.tools.stress import hostile

@@ -127,18 +127,18 @@ def test_handlers_are_restored(tmp_path):
 
 
 def test_a_signal_inside_a_writes_bookkeeping_is_raised_after_it():
-    """The window between creating a temporary file and recording it (files._signals_held): a
+    """The window between creating a temporary file and recording it (signals.signals_held): a
     signal there is kept and raised again when the window closes, so the unwinding that follows
     finds the file recorded and removes it. Blocking the signal alone would not do: the kernel may
     hand it to another thread, and Python runs the handler in the main thread regardless."""
     import signal as sig
 
-    from ploc.reference.spec import files
+    from ploc.reference.io import signals
 
     seen = []
 
     def handler(signum, frame):
-        if files.defer_signal(signum):
+        if signals.defer_signal(signum):
             seen.append("held")
             return
         seen.append("raised")
@@ -147,7 +147,7 @@ def test_a_signal_inside_a_writes_bookkeeping_is_raised_after_it():
     previous = sig.signal(sig.SIGHUP, handler)
     try:
         with pytest.raises(KeyboardInterrupt):
-            with files._signals_held():
+            with signals.signals_held():
                 sig.raise_signal(sig.SIGHUP)
                 seen.append("section finished")
     finally:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from ploc.reference.spec.files import atomic_path
+from ploc.reference.io.files import atomic_path
 from ploc.reference.tools.bench.engine import pareto_front
 from ploc.reference.tools.bench.machine import caption
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from rich.table import Table
 
-from ploc.reference.spec.files import atomic_path
+from ploc.reference.io.files import atomic_path
 from ploc.reference.tools.bench.machine import caption
 
 FORMAT, VERSION = "ploc-bench", 1

@@ -234,7 +234,7 @@ def make_builtin(spec: str) -> np.ndarray:
     builtin = BUILTINS[name]
     params = _parse_params(spec, name, builtin.params, param_text)
     if name in PRIMITIVE_COUNTS:  # checked before generating: the parameters say how many there will be
-        from ploc.reference.spec.limits import MAX_PRIMITIVES
+        from ploc.reference.io.limits import MAX_PRIMITIVES
         full = {key: p.default for key, p in builtin.params.items()} | params
         MAX_PRIMITIVES.check(PRIMITIVE_COUNTS[name](**full), spec, "primitive count", SceneError)
     return builtin.make(**params)

@@ -32,9 +32,9 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from ploc.reference.spec.limits import MAX_HEADER_BYTES, MAX_PRIMITIVES, NPY_MAX_HEADER_BYTES
+from ploc.reference.io.limits import MAX_HEADER_BYTES, MAX_PRIMITIVES, NPY_MAX_HEADER_BYTES
 
-from ploc.reference.spec.files import regular_input
+from ploc.reference.io.files import regular_input
 from ploc.reference.spec.errors import SceneError
 from ploc.reference.spec.scene import AXES, check_layout, first_nonfinite
 

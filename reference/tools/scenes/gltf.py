@@ -22,9 +22,9 @@ from __future__ import annotations
 import struct
 from pathlib import Path
 
-from ploc.reference.spec.limits import MAX_JSON_BYTES, MAX_NESTING_DEPTH, MAX_PRIMITIVES
+from ploc.reference.io.limits import MAX_JSON_BYTES, MAX_NESTING_DEPTH, MAX_PRIMITIVES
 
-from ploc.reference.spec.files import json_kind, parse_json
+from ploc.reference.io.files import json_kind, parse_json
 from ploc.reference.spec.errors import SceneError
 
 COMPONENT_BYTES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}

@@ -1,7 +1,7 @@
 //! The reading boundary for archives (a zip of `.npy` members plus `meta.json`, written by
-//! reference/spec/archive.py): declared limits, checked before anything a file claims is allocated
+//! reference/io/archive.py): declared limits, checked before anything a file claims is allocated
 //! and enforced while inflating, each named in its error with the environment variable that raises
-//! it. The limits, their names and their defaults are reference/spec/limits.py's (docs/limits.md):
+//! it. The limits, their names and their defaults are reference/io/limits.py's (docs/limits.md):
 //!
 //!   PLOC_MAX_PRIMITIVES       primitives of the traced scene (meta.json `primitives`)
 //!   PLOC_MAX_ARCHIVE_MEMBERS  members of the zip, counted from its end record before the directory

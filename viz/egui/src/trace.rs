@@ -1,7 +1,7 @@
 //! Reading a trace (format version 1, docs/trace-format.md; written by reference/spec/trace.py).
 //!
 //! A trace is a zip of `.npy` arrays plus `meta.json`, read through archive.rs within the limits of
-//! reference/spec/archive.py. Then the schema is validated before any array is used: every field
+//! reference/io/archive.py. Then the schema is validated before any array is used: every field
 //! of meta.json the debugger reads has its type, every array its dtype and length, every index
 //! the views follow (slots, node ids, children, leaf ranges) its range, and the child links of
 //! the binary tree and of the BVH form trees (no node with two parents, no cycle). A corrupt,

@@ -1,5 +1,5 @@
 //! Hostile archives against the reading boundary (archive.rs, the limits of
-//! reference/spec/archive.py): zip bombs with honest and with lying sizes, members that claim more
+//! reference/io/archive.py): zip bombs with honest and with lying sizes, members that claim more
 //! than they hold, arrays of 1e11 rows, too many members, deep or non-object meta.json, undeclared,
 //! duplicated or foreign-compressed members, a compression ratio over the limit, and the limits
 //! raised or lowered through their environment variables. Every case is generated here (nothing

@@ -1,5 +1,5 @@
 //! Times obvhs's PLOC builder (search distance 14, 64-bit Morton sort) on a .npy scene of float32
-//! (N, 3, 3) triangles or (N, 2, 3) boxes, for gpu/cuda/bench/cpu_bench.py.
+//! (N, 3, 3) triangles or (N, 2, 3) boxes, for reference/cli/programs/cpu_bench.py.
 //!
 //!     obvhs_ploc SCENE.npy REPEATS     prints one line per timed build: "ms <milliseconds>"
 //!                                      (the first build, not among them, goes to stderr as "cold <ms>")
@@ -62,7 +62,7 @@ fn main() {
             println!("ms {ms:.4}"); // the first build warms the allocations up and is not reported
         } else {
             // The first build of a fresh process (thread pool and memory cold), for the cold
-            // comparison of gpu/cuda/bench/native_profile.py; on stderr so stdout stays "ms" lines.
+            // comparison of reference/cli/programs/native_profile.py; on stderr so stdout stays "ms" lines.
             eprintln!("cold {ms:.4}");
         }
     }

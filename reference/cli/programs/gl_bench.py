@@ -1,7 +1,7 @@
 """Benchmark of the GL execution (not a test): per-stage times and totals, next to the numpy twin.
 
-    python -m ploc.gpu.gl.bench [SCENE] [--radius 14] [--leaves adaptive] [--repeat 3] [--markdown]
-    python -m ploc.gpu.gl.bench SCENE SCENE ... [--markdown]     whole-build times of several scenes
+    python -m ploc.reference.cli.programs.gl_bench [SCENE] [--radius 14] [--leaves adaptive] [--repeat 3] [--markdown]
+    python -m ploc.reference.cli.programs.gl_bench SCENE SCENE ... [--markdown]     whole-build times of several scenes
 
 Untimed builds give the totals (best of --repeat, shaders already compiled, GL and numpy runs
 interleaved); --repeat more builds with a finish() after every stage give the per-stage split

@@ -1,6 +1,6 @@
 """The native backend against independent CPU builders, side by side in one run (docs/benchmarks-native.md).
 
-    .venv/bin/python gpu/cuda/bench/cpu_bench.py [--scenes bunny dragon_res2] [--rounds 7] [--json PATH]
+    .venv/bin/python -m ploc.reference.cli.programs.cpu_bench [--scenes bunny dragon_res2] [--rounds 7] [--json PATH]
 
 Builders, all on every core of this machine and all timed from primitives already in memory:
 - native: this repo's PLOC (gpu/cuda, Thrust on OpenMP), radius 14, robust ties, 30-bit codes;
@@ -30,9 +30,7 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[3]
-sys.path.insert(0, str(REPO))
-
-OBVHS_DIR = Path(__file__).resolve().parent / "obvhs_ploc"
+OBVHS_DIR = REPO / "gpu" / "cuda" / "bench" / "obvhs_ploc"
 OBVHS_BIN = OBVHS_DIR / "target" / "release" / "obvhs_ploc"
 
 

@@ -6,7 +6,8 @@ size and a nesting limit (limits.py).
 Writing (`atomic_path`): an output is a regular file, never one of this run's inputs, never a
 folder, a FIFO, a device or a link to one; the temporary file's name fits the folder's NAME_MAX
 whenever the output's own name does; and the temporary file is removed on any exception,
-including the ones the CLI raises for SIGINT, SIGTERM and SIGHUP.
+including the ones the CLI raises for SIGINT, SIGTERM and SIGHUP (signals.py holds them off while
+a temporary file is created and recorded).
 """
 
 from __future__ import annotations
@@ -14,13 +15,13 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import signal
 import stat
 import tempfile
 from pathlib import Path
 
 from ploc.reference.spec.errors import PlocError, TraceError
-from ploc.reference.spec.limits import MAX_JSON_BYTES, MAX_NESTING_DEPTH, Limit
+from ploc.reference.io.limits import MAX_JSON_BYTES, MAX_NESTING_DEPTH, Limit
+from ploc.reference.io.signals import signals_held
 
 # ---------------------------------------------------------------------------------------------
 # Inputs of this run: the writing boundary refuses to replace any of them
@@ -185,7 +186,7 @@ def atomic_path(path: str | os.PathLike, what: str = "output file"):
         path.parent.mkdir(parents=True, exist_ok=True)
         prefix, suffix = _temporary_affixes(path.name, path.parent)
         # A signal between creating the file and recording it would leave it behind: hold them off.
-        with _signals_held():
+        with signals_held():
             fd, tmp = tempfile.mkstemp(prefix=prefix, suffix=suffix, dir=path.parent)
             _LIVE_TEMPORARIES.add(tmp)
     except OSError as e:  # name the file the user asked for, not the temporary one
@@ -204,37 +205,6 @@ def atomic_path(path: str | os.PathLike, what: str = "output file"):
         raise
     finally:
         _LIVE_TEMPORARIES.discard(tmp)
-
-
-# A signal handler that would unwind the stack (the CLI's) first asks `defer_signal`: inside a
-# section that must finish (creating a temporary file and recording it), the signal is kept and
-# raised again as the section ends. Blocking the signal with pthread_sigmask is not enough: the
-# kernel may deliver it to another thread (OpenMP's, numpy's), and Python then runs the handler in
-# the main thread at once, mask or not.
-_HELD = [0]
-_PENDING: list[int] = []
-
-
-def defer_signal(signum: int) -> bool:
-    """For a signal handler: True (and the signal kept) when it arrives inside `_signals_held`."""
-    if _HELD[0]:
-        _PENDING.append(signum)
-        return True
-    return False
-
-
-@contextlib.contextmanager
-def _signals_held():
-    """Hold off the handlers that consult defer_signal for the block; a held signal is raised after it."""
-    _HELD[0] += 1
-    try:
-        yield
-    finally:
-        _HELD[0] -= 1
-        if not _HELD[0] and _PENDING:
-            signum = _PENDING[0]
-            _PENDING.clear()
-            signal.raise_signal(signum)
 
 
 def remove_temporaries() -> None:

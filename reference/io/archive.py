@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from ploc.reference.spec.errors import TraceError
-from ploc.reference.spec.files import atomic_path, json_kind, parse_json, regular_input
-from ploc.reference.spec.limits import MAX_ARCHIVE_MEMBERS, MAX_INFLATED_BYTES, MAX_META_BYTES, NPY_MAX_HEADER_BYTES
+from ploc.reference.io.files import atomic_path, json_kind, parse_json, regular_input
+from ploc.reference.io.limits import MAX_ARCHIVE_MEMBERS, MAX_INFLATED_BYTES, MAX_META_BYTES, NPY_MAX_HEADER_BYTES
 
 # The dtypes an archive may hold: little-endian numbers a reader without numpy can decode.
 ARCHIVE_DTYPES = ("|u1", "|i1", "|b1", "<u2", "<i2", "<u4", "<i4", "<u8", "<i8", "<f4", "<f8")

@@ -1,6 +1,6 @@
 """Per-stage profile of the native build beside its bounds, obvhs 0.4's PLOC and Embree, in one run.
 
-    .venv/bin/python gpu/cuda/bench/native_profile.py [--scenes bunny dragon_res2 igea igea_x3 dragon_res2_x50]
+    .venv/bin/python -m ploc.reference.cli.programs.native_profile [--scenes bunny dragon_res2 igea igea_x3 dragon_res2_x50]
         [--repeats 7] [--cold-runs 3] [--json out/native_profile.json] [--markdown out/native_profile.md]
 
 Scenes are the shared ones (../shared/scenes, or $PLOC_SHARED_SCENES), and tiles of them named
@@ -53,12 +53,8 @@ from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-REPO = HERE.parents[2]
-sys.path.insert(0, str(HERE))
-
-from cpu_bench import machine, obvhs_binary  # noqa: E402
-from gpu_bench import tiled  # noqa: E402
+from ploc.gpu.cuda.bench.gpu_bench import tiled
+from ploc.reference.cli.programs.cpu_bench import REPO, machine, obvhs_binary
 
 STAGES = ("boxes", "morton_codes", "sort", "nearest_neighbours", "mutual_merges+compaction", "collapse")
 DEFAULT_SCENES = ("bunny", "dragon_res2", "igea", "igea_x3", "dragon_res2_x50")
