@@ -37,10 +37,10 @@ FIXTURES = ROOT / "build" / "egui-fixtures"
 def binary() -> Path:
     """The debugger `make test` built ($PLOC_DEBUGGER, which conftest.py also sets when pytest runs on
     its own after a `make test`), else the release build; a clear failure if neither is there."""
-    path = Path(os.environ.get("PLOC_DEBUGGER") or debug.BINARY)
-    if not path.is_file():
-        pytest.fail(f"{path} is missing: `make test` builds it (viz/egui/build.mk: make egui-test)")
-    return path
+    try:
+        return debug.debugger_binary(build=False)
+    except PlocError as e:
+        pytest.fail(f"{e}: `make test` builds it (viz/egui/build.mk: make egui-test)")
 
 
 @pytest.fixture(scope="module")
@@ -189,6 +189,7 @@ def test_ploc_debug_needs_a_display_for_the_window(teaching, monkeypatch, capsys
 
 
 def _fake_crate(tmp_path: Path) -> tuple[Path, Path, Path]:
+    """A crate and a fake cargo that logs its arguments and, for `build`, writes the lean binary."""
     crate = tmp_path / "crate"
     (crate / "src").mkdir(parents=True)
     (crate / "Cargo.toml").write_text("[package]\n")
@@ -197,38 +198,88 @@ def _fake_crate(tmp_path: Path) -> tuple[Path, Path, Path]:
     tools.mkdir()
     log = tmp_path / "cargo.log"
     cargo = tools / "cargo"
-    cargo.write_text(f'#!/bin/sh\necho "$@" >> {log}\nmkdir -p target/release\n'
-                     'printf "#!/bin/sh\\necho debugger \\"$@\\"\\n" > target/release/ploc-debugger\n'
-                     "chmod +x target/release/ploc-debugger\n")
+    cargo.write_text(f'#!/bin/sh\n[ "$1" = build ] || exit 1\necho "$@" >> {log}\nmkdir -p target/egui-test\n'
+                     'echo \'{"reason":"compiler-artifact","target":{"name":"ploc-debugger","kind":["bin"]}}\'\n'
+                     'printf "#!/bin/sh\\necho debugger \\"$@\\"\\n" > target/egui-test/ploc-debugger\n'
+                     "chmod +x target/egui-test/ploc-debugger\n")
     cargo.chmod(0o755)
     return crate, tools, log
 
 
-def test_ploc_debug_builds_the_debugger_on_first_use(tmp_path, monkeypatch):
+def _fake_binary(path: Path, mtime: float) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text("#!/bin/sh\necho debugger \"$@\"\n")
+    path.chmod(0o755)
+    os.utime(path, (mtime, mtime))
+    return path
+
+
+def test_ploc_debug_builds_the_lean_debugger_on_first_use(tmp_path, monkeypatch, capfd):
     crate, tools, log = _fake_crate(tmp_path)
-    binary = crate / "target" / "release" / "ploc-debugger"
+    target = crate / "target"
     monkeypatch.delenv("PLOC_DEBUGGER", raising=False)
+    monkeypatch.delenv("CARGO_TARGET_DIR", raising=False)
     monkeypatch.setenv("PATH", f"{tools}:/usr/bin:/bin")
-    with pytest.raises(PlocError, match="not built"):
-        debug.debugger_binary(build=False, crate=crate, binary=binary)
-    assert debug.debugger_binary(crate=crate, binary=binary) == binary
-    assert log.read_text().split("\n")[0] == "build --release --locked"
+    with pytest.raises(PlocError, match="not built .* `ploc debug` without --no-build"):
+        debug.debugger_binary(build=False, crate=crate)
+    assert debug.debugger_binary(crate=crate) == target / "egui-test" / "ploc-debugger"
+    assert log.read_text().split("\n")[0] == \
+        "build --profile egui-test --locked --bin ploc-debugger --message-format json-render-diagnostics"
+    err = capfd.readouterr().err
+    assert "building the debugger (lean profile, once)" in err and "1/" in err, err  # the progress bar counts crates
     # Up to date: no second build.
-    debug.debugger_binary(crate=crate, binary=binary)
+    debug.debugger_binary(crate=crate)
     assert len(log.read_text().splitlines()) == 1
     # A source newer than the binary: built again.
     later = time.time() + 5
     os.utime(crate / "src" / "main.rs", (later, later))
-    debug.debugger_binary(crate=crate, binary=binary)
+    debug.debugger_binary(crate=crate)
     assert len(log.read_text().splitlines()) == 2
+
+
+def test_ploc_debug_runs_the_freshest_build_there_is(tmp_path, monkeypatch, capfd):
+    """The optimised build when it is up to date, else the lean one `make test` and `make demo` build;
+    --no-build runs even a stale one (with a note) rather than failing; $CARGO_TARGET_DIR is honoured."""
+    crate, _, _ = _fake_crate(tmp_path)
+    target = tmp_path / "elsewhere"
+    monkeypatch.delenv("PLOC_DEBUGGER", raising=False)
+    monkeypatch.setenv("CARGO_TARGET_DIR", str(target))
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))  # no cargo: nothing may be built here
+    now = time.time()
+    os.utime(crate / "src" / "main.rs", (now, now))
+    lean = _fake_binary(target / "egui-test" / "ploc-debugger", now + 1)
+    release = _fake_binary(target / "release" / "ploc-debugger", now - 100)  # older than the sources
+    assert debug.debugger_binary(build=False, crate=crate) == lean
+    os.utime(release, (now + 2, now + 2))
+    assert debug.debugger_binary(build=False, crate=crate) == release
+    os.utime(release, (now - 100, now - 100))
+    os.utime(lean, (now - 100, now - 100))
+    assert debug.debugger_binary(build=False, crate=crate) == release
+    assert "older than the sources" in capfd.readouterr().err
+
+
+def test_ploc_debug_cluster_selects_the_node_in_that_slot(teaching, tmp_path, monkeypatch, capfd):
+    """`--cluster S` is slot S (what compare's "cluster S" means); `--node`/`--select` is a node id."""
+    fake = _fake_binary(tmp_path / "ploc-debugger", time.time())
+    monkeypatch.setenv("PLOC_DEBUGGER", str(fake))
+    held = int(load_trace(teaching).iteration(1)["clusters"][3])
+    assert main(["debug", str(teaching), "--check", "--step", "mutual_merges:1", "--cluster", "3"]) == 0
+    out, err = capfd.readouterr()
+    assert f"--step mutual_merges:1 --select {held} --check" in out, out
+    assert f"cluster 3 (slot 3 of iteration 1) is node {held}" in err
+    assert main(["debug", str(teaching), "--check", "--node", "71"]) == 0
+    assert "--select 71 --check" in capfd.readouterr().out
+    assert main(["debug", str(teaching), "--check", "--step", "sort", "--cluster", "99"]) == 2
+    assert "--cluster 99: iteration 0 of" in capfd.readouterr().err
 
 
 def test_ploc_debug_without_cargo_says_what_to_install(tmp_path, monkeypatch):
     crate, _, _ = _fake_crate(tmp_path)
     monkeypatch.delenv("PLOC_DEBUGGER", raising=False)
+    monkeypatch.delenv("CARGO_TARGET_DIR", raising=False)
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))
     with pytest.raises(PlocError, match=r"cargo is not installed: install Rust >= 1\.95"):
-        debug.debugger_binary(crate=crate, binary=crate / "target" / "release" / "ploc-debugger")
+        debug.debugger_binary(crate=crate)
     monkeypatch.setenv("PLOC_DEBUGGER", str(tmp_path / "nowhere"))
     with pytest.raises(PlocError, match="not an executable file"):
         debug.debugger_binary()

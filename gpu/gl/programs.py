@@ -10,11 +10,18 @@ puts compile-time `#define`s right after `#version`: first the Config's enum con
 (uniforms.GLSL_CONSTANTS, e.g. TIES_PAPER), then the shader's own. Programs are compiled once per
 context and set of defines, so a build pays for compilation only the first time a process uses
 a shader.
+
+`shader_overrides({"nearest_neighbours.comp": text})` replaces a file's text for the builds run
+inside it (the GPU lesson's exercise runs the whole build with the learner's shader), and
+`source_lines` says which file and line each line of a compiled text came from, so a driver's
+error can name the line of the file that holds it.
 """
 
 from __future__ import annotations
 
 import re
+from contextlib import contextmanager
+from contextvars import ContextVar
 from functools import lru_cache
 from pathlib import Path
 
@@ -33,25 +40,56 @@ def _read(name: str) -> str:
     return path.read_text()
 
 
+_overrides: ContextVar[tuple[tuple[str, str], ...]] = ContextVar("shader_overrides", default=())
+
+
+@contextmanager
+def shader_overrides(sources: dict[str, str]):
+    """Within this block, shader file `name` reads as `sources[name]` instead of shaders/name."""
+    token = _overrides.set(tuple(sorted({**dict(_overrides.get()), **sources}.items())))
+    try:
+        yield
+    finally:
+        _overrides.reset(token)
+
+
+def _text(name: str) -> str:
+    overrides = dict(_overrides.get())
+    return overrides[name] if name in overrides else _read(name)
+
+
+def source_lines(name: str, defines: tuple[tuple[str, object], ...] = ()) -> tuple[str, list[tuple[str, int]]]:
+    """The full GLSL text of shader `name` (includes expanded, `defines` set after #version), and
+    for each of its lines the (file, line number) it came from; added lines name "<defines>"."""
+    seen: set[str] = set()
+    lines: list[str] = []
+    origins: list[tuple[str, int]] = []
+
+    def expand(part: str) -> None:
+        for number, line in enumerate(_text(part).split("\n"), 1):
+            match = _INCLUDE.match(line)
+            if match is None:
+                lines.append(line)
+                origins.append((part, number))
+            elif match.group(1) not in seen:
+                seen.add(match.group(1))
+                lines.append(f"// ---- {match.group(1)}")
+                origins.append((part, number))
+                expand(match.group(1))
+                lines.append(f"// ---- end of {match.group(1)}")
+                origins.append((part, number))
+
+    expand(name)
+    if not lines[0].startswith("#version"):
+        raise ValueError(f"GL shader {name} must start with #version")
+    added = [f"#define {key} {value}" for key, value in GLSL_CONSTANTS + tuple(defines)]
+    return ("\n".join(lines[:1] + added + lines[1:]),
+            origins[:1] + [("<defines>", k + 1) for k in range(len(added))] + origins[1:])
+
+
 def source(name: str, defines: tuple[tuple[str, object], ...] = ()) -> str:
     """The full GLSL text of shader `name` with its includes expanded and `defines` set."""
-    seen: set[str] = set()
-
-    def expand(text: str) -> str:
-        def include(match: re.Match) -> str:
-            part = match.group(1)
-            if part in seen:
-                return ""
-            seen.add(part)
-            return f"// ---- {part}\n{expand(_read(part))}\n// ---- end of {part}"
-        return _INCLUDE.sub(include, text)
-
-    text = expand(_read(name))
-    version, _, body = text.partition("\n")
-    if not version.startswith("#version"):
-        raise ValueError(f"GL shader {name} must start with #version")
-    lines = "".join(f"#define {key} {value}\n" for key, value in GLSL_CONSTANTS + tuple(defines))
-    return f"{version}\n{lines}{body}"
+    return source_lines(name, defines)[0]
 
 
 class Programs:
@@ -62,7 +100,7 @@ class Programs:
         self._cache: dict[tuple, object] = {}
 
     def get(self, name: str, **defines):
-        key = (name, tuple(sorted(defines.items())))
+        key = (name, tuple(sorted(defines.items())), _overrides.get())
         program = self._cache.get(key)
         if program is None:
             text = source(name, key[1])
