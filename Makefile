@@ -19,7 +19,8 @@ JOBS ?= 2
 #   DEMO_PREREQS  targets `make demo` builds first
 TEST_PREREQS :=
 DEMO_PREREQS :=
--include gpu/cuda/build.mk gpu/gl/build.mk viz/build.mk viz/egui/build.mk docs/build.mk
+-include gpu/cuda/build.mk viz/build.mk viz/egui/build.mk docs/build.mk \
+	reference/tools/baselines/native/build.mk
 
 demo: $(STAMP) $(DEMO_PREREQS)
 	$(BIN)/ploc demo
@@ -29,7 +30,7 @@ test: $(STAMP) $(TEST_PREREQS)
 
 setup: $(STAMP)
 
-# The import layers of design.md (pyproject.toml, [tool.importlinter]): the contracts, kept or broken.
+# The import layers of docs/design.md (pyproject.toml, [tool.importlinter]): the contracts, kept or broken.
 contracts: $(STAMP)
 	$(BIN)/lint-imports --config pyproject.toml
 

@@ -110,6 +110,7 @@ nav:
       - lessons/09_rays_and_the_sah.md
       - lessons/10_history.md
   - Design:
+      - "The design: contracts, and why": design.md
       - "Architecture: layers, vocabulary, Config": architecture.md
       - Executions and their equivalence: executions.md
       - Trace format: trace-format.md

@@ -49,7 +49,7 @@ def random_boxes(seed: int, n: int, grid: bool = False) -> np.ndarray:
 
 
 def frame(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Boxes scaled by 2^-E, E the exponent of the largest magnitude (design section 7)."""
+    """Boxes scaled by 2^-E, E the exponent of the largest magnitude (docs/design.md §7)."""
     scale = F(np.ldexp(1.0, -int(np.frexp(float(np.abs(boxes).max()))[1])))
     return boxes[:, 0] * scale, boxes[:, 1] * scale
 

@@ -1,4 +1,4 @@
-"""Morton codes drawn (design step 2): one primitive's quantised x, y, z bits interleaving into its
+"""Morton codes drawn (docs/design.md §1, step 2): one primitive's quantised x, y, z bits interleaving into its
 code, and the Z curve that the codes' order draws over the scene.
 
 `draw_codes` shows, for one primitive (default: the one in the middle of the sorted order), the

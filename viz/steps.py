@@ -3,7 +3,7 @@
 A trace (docs/trace-format.md) is shown as a list of steps, each a pair (name, iteration), named
 by the project's one vocabulary (ploc.reference.spec.steps.TRACE_STEPS, the paper's Algorithm 1):
 
-    ("morton_codes", None)           Morton codes of the primitives' centroids (design step 2)
+    ("morton_codes", None)           Morton codes of the primitives' centroids (docs/design.md §1, step 2)
     ("sort", None)                   primitives sorted by (code, index): the first cluster array
     for each iteration k = 0 .. K-1 (step 4):
         ("nearest_neighbours", k)    each cluster's nearest neighbour in the window i-r .. i+r

@@ -1,14 +1,14 @@
 """The tree drawn: the dendrogram PLOC grows iteration by iteration, and the collapse on that tree.
 
 PLOC builds the binary tree bottom-up: every mutual merge of iteration k makes one interior
-node (design step 4). `draw_tree` draws the final tree as a dendrogram whose leaves are the
+node (docs/design.md §1, step 4). `draw_tree` draws the final tree as a dendrogram whose leaves are the
 primitives in depth-first order (so no two links cross) and whose nodes stand at the height of
 the iteration that made them (or, `heights="area"`, at their surface area over the root's, the
 quantity the SAH weighs). At a step, the nodes made so far are drawn in black, the ones this
 step makes in red, the clusters of the current array (the roots of the forest) as dots, and the
 rest of the tree, not yet built, as a faint ghost: the tree grows into it step by step.
 
-`draw_collapse` draws the same tree after subtree collapsing (design step 5,
+`draw_collapse` draws the same tree after subtree collapsing (docs/design.md §1, step 5,
 reference/spec/collapse.py): every node that becomes a leaf shades its whole subtree, nodes
 inside a leaf are grey, and each interior node carries both of its costs, as a leaf
 (c_I·SA·n) and as an interior node (c_T·SA + C(L) + C(R)), divided by SA(root) as the SAH

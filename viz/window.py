@@ -1,7 +1,7 @@
 """The window drawn: the cluster array as a strip of slots, the search window of one cluster, and
 every cluster's arc to its nearest neighbour (the picture of PLOC's central idea).
 
-The clusters of iteration k sit in Morton order, one slot each (design step 4). Cluster i looks
+The clusters of iteration k sit in Morton order, one slot each (docs/design.md §1, step 4). Cluster i looks
 only at the slots i-r .. i+r of this array (clipped at both ends), so the strip shows, from the
 top down:
 

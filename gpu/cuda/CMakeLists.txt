@@ -64,7 +64,7 @@ function(ploc_module name library)
   set_target_properties(${name} PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${PLOC_MODULE_DIR}")
 endfunction()
 
-# Bit exactness: float32 exactly as written, no FMA contraction, no fast math (design section 3).
+# Bit exactness: float32 exactly as written, no FMA contraction, no fast math (docs/design.md §3).
 set(PLOC_EXACT_CXX -O3 -ffp-contract=off -fno-fast-math -fno-finite-math-only -Wall -Wextra)
 if(PLOC_MARCH)
   list(APPEND PLOC_EXACT_CXX "-march=${PLOC_MARCH}")

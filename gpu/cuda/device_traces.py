@@ -3,7 +3,7 @@
 The inputs sit on the GPU schedules' edges (device/iterate_cuda.cuh, block/window_search.cuh):
 sizes 1, 2, 3, 5 (fewer clusters than the radius), 31-33 (a warp), 255-257 (a block and a merge
 tile), 511-513 (two) and 5000 (many tiles, several grid strides); duplicate-heavy scenes (every
-distance tied: the tie rules' adversarial case, design section 2); 63-bit codes; and every
+distance tied: the tie rules' adversarial case, docs/design.md §2); 63-bit codes; and every
 Config option one at a time, radius 800 included (the window no longer fits in shared memory,
 so the direct kernel runs). Each case builds both executions in debug mode and compares the
 traces with ploc.reference.spec.compare, which names the first differing iteration, array and

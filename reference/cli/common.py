@@ -70,7 +70,7 @@ def check_scene_arg(scene: str) -> None:
 
 
 def check_paper_ties(scene, config) -> None:
-    """--ties paper merges one pair per iteration among identical primitives (design section 2):
+    """--ties paper merges one pair per iteration among identical primitives (docs/design.md §2):
     n copies take n - 1 iterations, so time and trace grow as n^2. MAX_PAPER_TIES bounds n."""
     if config.ties != "paper" or len(scene) < 2:
         return

@@ -1,4 +1,4 @@
-"""Subtree collapsing (design step 5): turn the binary tree into one with multi-primitive leaves.
+"""Subtree collapsing (docs/design.md §1, step 5): turn the binary tree into one with multi-primitive leaves.
 
 Bottom-up SAH costs (c_T, c_I from the Config, areas in the normalised frame, float32):
 

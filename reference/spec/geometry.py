@@ -4,7 +4,7 @@ All executions mirror these functions operation for operation (float32, round to
 contraction), which is what makes their trees bit-identical. The functions accept numpy float32
 arrays or scalars alike, so the sequential reference and the vectorized twin call the same code.
 
-The normalised frame (design section 7). Distances and costs are surface areas, and the surface
+The normalised frame (docs/design.md §7). Distances and costs are surface areas, and the surface
 area of a box spanning +-1e38 overflows float32, while a scene of extent 1e-30 underflows to zero.
 So every derived quantity (centroids, Morton codes, distances, collapse costs) is computed on the
 boxes scaled by one power of two `s` per scene, chosen so the largest coordinate magnitude lands

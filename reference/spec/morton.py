@@ -1,4 +1,4 @@
-"""Morton codes (design step 2): centroids quantised inside their bounds and bit-interleaved.
+"""Morton codes (docs/design.md §1, step 2): centroids quantised inside their bounds and bit-interleaved.
 
 Each axis of a centroid (in the normalised frame, see geometry.py) is mapped to an integer cell
 q = min(floor((c - c_min) * scale), 2^k - 1) with scale = 2^k / extent, k = 10 bits per axis for

@@ -1,4 +1,4 @@
-"""The validator (design section 4): the invariants every execution's tests check.
+"""The validator (docs/design.md §4): the invariants every execution's tests check.
 
 A tree is valid when it is connected and acyclic with the root at 0 (every other node has exactly
 one parent, a larger index than its parent, and is reachable), every primitive is in exactly one leaf, the leaf ranges tile the

@@ -1,7 +1,7 @@
-"""The tools around the specification (layer 2 of design.md). They import the spec, never the reverse.
+"""The tools around the specification (the tools layer of docs/design.md). They import the spec, never the reverse.
 
     build.py       the one entry point: plan, run a registered execution, time it
-    plan.py        the build plan (design section 6): what a scene needs and why
+    plan.py        the build plan (docs/design.md §6): what a scene needs and why
     executions.py  the registry of executions and what each declares it supports
     scenes/        the loaders: built-in procedural scenes, shared meshes, OBJ/PLY/STL/glTF/.npy
     baselines/     the other builders PLOC is compared with (LBVH, sweep SAH, exact clustering, ...)

@@ -1,4 +1,4 @@
-"""The build plan (design section 6): look at the scene, decide what to run, and say why.
+"""The build plan (docs/design.md §6): look at the scene, decide what to run, and say why.
 
 A plan is made before every build. Each decision is one of two kinds:
 - a skip that cannot change the tree: the trivial path for N <= 2, the radius clamped to the

@@ -36,7 +36,7 @@ def flat_boxes(seed: int, n: int) -> np.ndarray:
 
 
 def frame_corner_boxes() -> np.ndarray:
-    """The normalised frame's corner cases (design section 7) in one scene of 24 boxes.
+    """The normalised frame's corner cases (docs/design.md §7) in one scene of 24 boxes.
 
     x spans +-3.4e38, so E = 126 (clamped: 3.4e38 = 0.999 * 2^128) and s = 2^-126. Then
     - y: one box at y in [-1e-30, -1e-35] scales to [-0.0, -0.0] (|y| * 2^-126 underflows and

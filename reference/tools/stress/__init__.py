@@ -1,4 +1,4 @@
-"""The stress suite (design section 7, docs/robustness.md): scenes and files that real inputs contain and builders break on.
+"""The stress suite (docs/design.md §7, docs/robustness.md): scenes and files that real inputs contain and builders break on.
 
 - cases.py: the geometric cases (float32 limits, degenerate geometry, sizes, radii) as
   deterministic generators, each with its configs and what it must prove;

@@ -38,7 +38,7 @@ fn recomputed_distances_equal_the_recorded_ones_bit_for_bit() {
                 let d = distance(t.node_lo[a], t.node_hi[a], t.node_lo[b], t.node_hi[b], s);
                 assert_eq!(d.to_bits(), it.distance[i].to_bits(), "{name}: iteration {k}, slot {i}: {d} vs {}", it.distance[i]);
                 // The chosen neighbour lies in the window |nn - i| <= r (and is not i itself), and is
-                // the window's minimum under the trace's tie rule (design.md §2), stated here on
+                // the window's minimum under the trace's tie rule (docs/design.md, "Tie rules"), stated here on
                 // its own: "paper" takes the lowest index; "robust" the nearer offset, then the
                 // parity (even i prefers i+1, odd i prefers i-1).
                 let r = t.config.radius_at(k);

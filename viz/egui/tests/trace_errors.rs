@@ -1,6 +1,6 @@
 //! A missing, truncated, corrupt, foreign, newer-version or schema-breaking trace gives a clear
 //! one-line error naming the file and what is wrong, never a panic (the contract of
-//! docs/trace-format.md and the reading boundary of design.md §4); the window shows the same
+//! docs/trace-format.md and the reading boundary of docs/design.md); the window shows the same
 //! message. Hostile sizes and the limits are tests/limits.rs.
 
 mod common;

@@ -1,4 +1,4 @@
-// The pieces of the nearest-neighbour search every schedule shares (design step 4a).
+// The pieces of the nearest-neighbour search every schedule shares (docs/design.md §1, step 4a).
 //
 // A candidate j of cluster i is ranked by the 64-bit key (distance bits << 32 | tie code), so the
 // nearest neighbour is the candidate with the smallest key, and an atomicMin on the GPU or a

@@ -1,4 +1,4 @@
-// Subtree collapsing (design step 5), mirrored from reference/spec/collapse.py, as data-parallel passes.
+// Subtree collapsing (docs/design.md §1, step 5), mirrored from reference/spec/collapse.py, as data-parallel passes.
 //
 // The binary tree's interior nodes come in batches, one per PLOC iteration: iteration t created
 // the contiguous id range [b(t+1), b(t)), and its children are leaves or come from earlier

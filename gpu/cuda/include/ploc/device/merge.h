@@ -1,4 +1,4 @@
-// Mutual merges and compaction (design step 4b-c), per cluster slot, for both backends.
+// Mutual merges and compaction (docs/design.md §1, step 4b-c), per cluster slot, for both backends.
 //
 // Slot i merges when nn(nn(i)) = i and i < nn(i); slot nn(i) is emptied. One exclusive scan over
 // the packed flags (merging << 32 | kept) gives at once each merge's rank (new node id

@@ -1,4 +1,4 @@
-// The nearest-neighbour search pass (design step 4a): nn(i) and d(i, nn(i)) for every cluster.
+// The nearest-neighbour search pass (docs/design.md §1, step 4a): nn(i) and d(i, nn(i)) for every cluster.
 //
 // Both schedules rank candidates by the packed keys of block/window.h, so they agree bit for bit
 // with each other and with the reference, whatever order they visit the pairs in:
