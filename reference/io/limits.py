@@ -5,6 +5,9 @@ anything the file claims, and names the limit (its environment variable) in the 
 who needs more knows what to set:
 
     PLOC_MAX_PRIMITIVES        primitives in one scene (all frames of an animation together)
+    PLOC_MAX_VERTICES          vertices (positions) of one mesh file, counted as they are read
+    PLOC_MAX_LINE_BYTES        bytes of one line (one statement, continuations joined) of a text
+                               mesh file: OBJ, ASCII PLY, ASCII STL
     PLOC_MAX_ARCHIVE_MEMBERS   members of a .trace / .bvh zip (counted from the end record, before
                                zipfile parses its directory)
     PLOC_MAX_INFLATED_BYTES    bytes all members of one archive inflate to, enforced while inflating
@@ -62,6 +65,12 @@ class Limit:
 # n=1024) and the scale benchmark tiles 10 million; 50 million float32 triangles are 1.8 GB, the
 # most a lab machine with 16 GB should be asked to hold with its tree and trace.
 MAX_PRIMITIVES = Limit("PLOC_MAX_PRIMITIVES", 50_000_000, "primitives")
+# A triangle soup of the most primitives allowed has three vertices per triangle (a mesh that
+# shares them has about half a vertex per triangle); 150 million float64 positions are 3.6 GB.
+MAX_VERTICES = Limit("PLOC_MAX_VERTICES", 150_000_000, "vertices")
+# An OBJ face or an ASCII PLY row is under a hundred bytes; a polygon of 100,000 corners fits in
+# 1 MiB. A line is split into tokens only once it is known to fit (its tokens take ten times it).
+MAX_LINE_BYTES = Limit("PLOC_MAX_LINE_BYTES", 1 << 20, "bytes")
 # A trace holds 33 members (32 arrays and meta.json); four times that leaves room for new arrays.
 MAX_ARCHIVE_MEMBERS = Limit("PLOC_MAX_ARCHIVE_MEMBERS", 128, "members")
 # A 10-million-primitive trace inflates to about 3.5 GB; 8 GiB is twice that.
@@ -86,6 +95,6 @@ MAX_PAPER_TIES = Limit("PLOC_MAX_PAPER_TIES", 4096, "identical primitives")
 # A learner's exercise file is a page or two of Python.
 MAX_SOURCE_BYTES = Limit("PLOC_MAX_SOURCE_BYTES", 1 << 20, "bytes")
 
-LIMITS = (MAX_PRIMITIVES, MAX_ARCHIVE_MEMBERS, MAX_INFLATED_BYTES, MAX_META_BYTES, MAX_JSON_BYTES,
+LIMITS = (MAX_PRIMITIVES, MAX_VERTICES, MAX_LINE_BYTES, MAX_ARCHIVE_MEMBERS, MAX_INFLATED_BYTES, MAX_META_BYTES, MAX_JSON_BYTES,
           MAX_NESTING_DEPTH, MAX_HEADER_BYTES, MAX_FRAMES, MAX_PAPER_TIES, MAX_SOURCE_BYTES)
 

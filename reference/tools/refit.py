@@ -127,10 +127,9 @@ def is_animation_file(spec) -> bool:
         return True
     if path.suffix.lower() != ".npy" or not path.is_file():
         return False
-    try:
-        return np.load(path, mmap_mode="r").ndim == 4
-    except Exception:  # only a probe: whatever cannot be read is left to the scene loader to report
-        return False
+    from ploc.reference.tools.scenes.npy import is_frames_file
+
+    return is_frames_file(path)
 
 
 def load_animation(spec) -> Animation:
@@ -150,12 +149,10 @@ def load_animation(spec) -> Animation:
                 raise SceneError(f"{files[k]}: shape {frame.shape}, but frame 0 has {shape}")
             return frame
         return Animation(str(path), len(files), make)
-    try:
-        frames = np.load(path, mmap_mode="r")
-    except Exception as error:  # numpy's header parser raises several types on a hostile file
-        raise SceneError(f"{path}: cannot read the animation ({type(error).__name__}: {error})") from error
-    if frames.ndim != 4 or frames.shape[0] < 1:
-        raise SceneError(f"{path}: shape {frames.shape}, expected (F, N, 3, 3) or (F, N, 2, 3) frames")
+    from ploc.reference.io.files import regular_input
+    from ploc.reference.tools.scenes.npy import read_frames
+
+    frames = read_frames(regular_input(path, SceneError, "animation file"), str(path))
     return Animation(str(path), frames.shape[0], lambda k: np.array(frames[k]))
 
 

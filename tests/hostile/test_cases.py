@@ -11,7 +11,6 @@ import pytest
 
 from ploc.reference import Config, build, load_scene
 from ploc.reference.cli.main import main
-from ploc.reference.spec.trace import Trace
 from ploc.reference.tools.stress import hostile
 from ploc.reference.io import load_trace, save_trace
 from tests.hostile.cases import BASE, CASES
@@ -25,7 +24,7 @@ def base_files(tmp_path_factory):
     folder = tmp_path_factory.mktemp("hostile-base")
     scene = load_scene(SCENE)
     BASE.scene = folder / "scene.npy"
-    save_trace(np, BASE.scene, scene.primitives)
+    np.save(BASE.scene, scene.primitives)
     BASE.trace = save_trace(build(scene, Config(leaves="adaptive"), impl="vectorized", record=True).trace, folder / "base.trace")
     BASE.trace_object = load_trace(BASE.trace)
     BASE.bvh = folder / "base.bvh"

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ploc.reference.io.limits import MAX_PRIMITIVES
 from ploc.reference.spec.errors import SceneError
 from ploc.reference.tools.scenes.builtin import builtin_names, describe_builtins, is_builtin_spec, make_builtin
 from ploc.reference.tools.scenes.files import SUPPORTED_EXTENSIONS, read_scene_file
@@ -38,10 +39,15 @@ def load_scene(spec: str | os.PathLike) -> Scene:
     """Load `builtin:NAME[:key=value,...]`, `shared:NAME` (a scene of ../shared/scenes) or a scene
     file; raises SceneError on bad input."""
     if is_builtin_spec(spec):
-        return Scene(spec, make_builtin(spec))
-    if isinstance(spec, str) and spec.startswith(SHARED_PREFIX):
-        return Scene(spec, read_scene_file(shared_scene_path(spec[len(SHARED_PREFIX):])))
-    return Scene(os.fspath(spec), read_scene_file(spec))
+        name, primitives = spec, make_builtin(spec)
+    elif isinstance(spec, str) and spec.startswith(SHARED_PREFIX):
+        name, primitives = spec, read_scene_file(shared_scene_path(spec[len(SHARED_PREFIX):]))
+    else:
+        name, primitives = os.fspath(spec), read_scene_file(spec)
+    # Every path into a scene, whatever its reader checked already (the spec does no I/O and
+    # knows no limits, so the boundary is here).
+    MAX_PRIMITIVES.check(len(primitives), name, "primitive count", SceneError)
+    return Scene(name, primitives)
 
 
 def shared_scene_path(name: str) -> Path:
