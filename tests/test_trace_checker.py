@@ -110,7 +110,7 @@ def corrupted(trace, name: str, index: int, value):
 
 def test_a_neighbour_outside_the_window_is_caught(good_run):
     trace, boxes, config = good_run
-    with pytest.raises(TraceViolation, match=r"search: iteration 0, cluster 0: nn 3 is outside the window of radius 2"):
+    with pytest.raises(TraceViolation, match=r"^\[nn\.window\] iteration 0, step nearest_neighbours, slot 0, node \d+: nn 3 is outside the window of radius 2"):
         check_trace(corrupted(trace, "iterations/nn", 0, 3), boxes, config)
 
 
@@ -127,7 +127,7 @@ def test_a_worse_neighbour_is_caught(good_run):
     d = surface_area(np.minimum(lo[c[i]], lo[c[i - 1]]) * s, np.maximum(hi[c[i]], hi[c[i - 1]]) * s)
     bad.arrays["iterations/distance"] = bad.arrays["iterations/distance"].copy()
     bad.arrays["iterations/distance"][i] = d  # a consistent distance, so only the minimum is wrong
-    with pytest.raises(TraceViolation, match=rf"search: iteration 0, cluster {i}: candidate \d+ .* beats nn {i - 1} "):
+    with pytest.raises(TraceViolation, match=rf"^\[nn\.(minimum|float32)\] iteration 0, step nearest_neighbours, slot {i}, node \d+: candidate \d+ .* beats nn {i - 1} "):
         check_trace(bad, boxes, config)
 
 
@@ -141,17 +141,17 @@ def test_a_wrong_distance_is_caught(good_run):
 def test_wrong_ids_compaction_and_costs_are_caught(good_run):
     trace, boxes, config = good_run
     slot = int(np.flatnonzero(trace.iteration(0)["new_node"] >= 0)[0])
-    with pytest.raises(TraceViolation, match="^merge: iteration 0"):
+    with pytest.raises(TraceViolation, match=r"^\[merge\.\w+\] iteration 0, step mutual_merges"):
         check_trace(corrupted(trace, "iterations/new_node", slot, 0), boxes, config)
     emptied = int(np.flatnonzero(trace.iteration(0)["next_position"] < 0)[0])
-    with pytest.raises(TraceViolation, match="^compaction: iteration 0"):
+    with pytest.raises(TraceViolation, match=r"^\[compaction\.order\] iteration 0, step compaction"):
         check_trace(corrupted(trace, "iterations/next_position", emptied, 0), boxes, config)
-    with pytest.raises(TraceViolation, match="^collapse: node 0: cost_interior"):
+    with pytest.raises(TraceViolation, match=r"^\[collapse\.costs\] step collapse, node 0: cost_interior"):
         check_trace(corrupted(trace, "collapse/cost_interior", 0, np.float32(1.0)), boxes, config)
-    with pytest.raises(TraceViolation, match="^frame: frame_lo"):
+    with pytest.raises(TraceViolation, match=r"^\[frame\.bounds\] step morton_codes: frame_lo"):
         check_trace(corrupted(trace, "morton/frame_lo", 0, np.float32(-0.0) if trace.arrays["morton/frame_lo"][0] == 0
                               else np.float32(0.0)), boxes, config)
-    with pytest.raises(TraceViolation, match="^morton: primitive 3"):
+    with pytest.raises(TraceViolation, match=r"^\[morton\.codes\] step morton_codes, primitive 3:"):
         check_trace(corrupted(trace, "morton/codes", 3, trace.arrays["morton/codes"][3] ^ np.uint64(1)), boxes, config)
 
 

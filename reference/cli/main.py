@@ -18,9 +18,9 @@ import sys
 import threading
 
 from ploc.reference.spec.errors import PlocError
-from ploc.reference.cli import bench, build, debug, demo, lesson, stress, tools, viz
+from ploc.reference.cli import bench, build, debug, demo, lesson, stress, tools, verify, viz
 
-SUBCOMMANDS = (build, tools, demo, lesson, viz, bench, stress, debug)
+SUBCOMMANDS = (build, tools, verify, demo, lesson, viz, bench, stress, debug)
 SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
 
 
