@@ -1,6 +1,7 @@
 # PLOC Lab: two commands do all the set-up on a fresh Debian or Ubuntu machine.
 #   make demo   build the embedded default scene, print a report, write the BVH, trace and a picture
 #   make test   the whole test suite (PLOC_STRICT=1 turns skips for missing dependencies into failures)
+#   make schemas    write the C++, GLSL and Rust copies of the spec's schemas (reference/spec/schema)
 #   make contracts  the import layers (who may import whom), checked by import-linter
 #   make mutation   the planted bugs, and which independent test kills each (docs/how-we-know.md)
 
@@ -11,7 +12,7 @@ STAMP := $(VENV)/.ploc-installed
 APT_PACKAGES := $(shell grep -v '^\#' .ci/apt-packages.txt)
 JOBS ?= 2
 
-.PHONY: demo test setup system-packages clean contracts mutation
+.PHONY: demo test setup system-packages clean contracts mutation schemas
 .DEFAULT_GOAL := demo
 
 # Each component adds its build steps to these lists in its own fragment (gpu/cuda/build.mk, ...):
@@ -33,6 +34,11 @@ setup: $(STAMP)
 # The import layers of docs/design.md (pyproject.toml, [tool.importlinter]): the contracts, kept or broken.
 contracts: $(STAMP)
 	$(BIN)/lint-imports --config pyproject.toml
+
+# The copies of the spec's schemas in C++, GLSL and Rust (reference/tools/schemas); committed, and
+# tests/test_schemas.py fails when one differs from what this writes.
+schemas: $(STAMP)
+	$(BIN)/python -m ploc.reference.tools.schemas
 
 # The planted bugs of docs/how-we-know.md, each run against the independent checks alone (minutes).
 mutation: $(STAMP) $(TEST_PREREQS)

@@ -105,6 +105,12 @@ REGISTRY: dict[str, Execution] = {
         Execution("hploc", "baseline: H-PLOC (Benthin 2024), PLOC inside LBVH subtrees, budget 16, numpy",
                   "ploc.reference.tools.baselines.hploc.vectorized:build_hploc", kind="baseline",
                   supports=tuple(f for f in CONFIG_FIELDS if f != "radius_schedule")),  # one fixed radius
+        # The same LBVH, HLBVH and ATRBVH trees from C++ (baselines/native/), for the paper's scene sizes.
+        *(Execution(f"{name}-native", f"baseline: {label} in C++ (OpenMP), the numpy {name} tree digest for digest",
+                    f"ploc.reference.tools.baselines.native:build_{name}_native", kind="baseline",
+                    probe="ploc.reference.tools.baselines.native:unavailable",
+                    supports=tuple(f for f in CONFIG_FIELDS if f not in ("morton_extended", "morton_axes")))
+          for name, label in (("lbvh", "LBVH"), ("hlbvh", "HLBVH"), ("atrbvh", "ATRBVH"))),
         Execution("hploc-sequential", "baseline: H-PLOC's plain-loop specification (bit-equal to hploc), small scenes",
                   "ploc.reference.tools.baselines.hploc.sequential:build_hploc_sequential", kind="baseline",
                   supports=tuple(f for f in CONFIG_FIELDS if f != "radius_schedule")),
