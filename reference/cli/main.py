@@ -115,7 +115,8 @@ def main(argv: list[str] | None = None) -> int:
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except OSError as e:  # reading or writing failed (disk full, no permission): no partial file is left
-        return _error(f"{e.filename or 'output'}: {e.strerror or e}")
+        # Every file write names its file (files.atomic_path); what has no name is a stream.
+        return _error(f"{e.filename or '<stdout>'}: {e.strerror or e}")
     except MemoryError:
         return _error("out of memory; lower the input's size or the limits (docs/limits.md)")
     except RecursionError:

@@ -44,6 +44,17 @@ def register(sub) -> None:
     p.set_defaults(run=run_stress)
 
 
+def _check_case_names(parts: list[str]) -> None:
+    """Each --case must name a case or part of one: a typo that selects nothing must not pass as "all passed"."""
+    from ploc.reference.spec.errors import ConfigError
+    from ploc.reference.tools.stress.cases import CASES
+
+    names = [case.name for case in CASES]
+    for part in parts:
+        if not any(part == name or part in name for name in names):
+            raise ConfigError(f"--case {part!r} names no stress case; the cases are: {', '.join(names)}")
+
+
 def run_stress(args) -> int:
     if args.bench:
         return _run_bench(args)
@@ -57,6 +68,7 @@ def run_stress(args) -> int:
 
         raise ConfigError(f"--fuzz must be a number of seconds >= 0, got {args.fuzz}")
     impls = args.impl or executions.names()
+    _check_case_names(args.case or [])
     cases = selected_cases(args.case, args.group)
     with _progress(len(cases) * len(impls), enabled=not args.json) as step:
         results = run_cases(cases, impls, progress=lambda case, impl: step(f"{case.name} / {impl}"))

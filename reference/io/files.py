@@ -196,10 +196,14 @@ def atomic_path(path: str | os.PathLike, what: str = "output file"):
         yield Path(tmp)
         check_output_path(path, what)  # the block may have run long: nothing special appeared since
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; a written file gets the usual mode
-        try:
-            os.replace(tmp, path)
-        except OSError as e:
+        os.replace(tmp, path)
+    except OSError as e:
+        Path(tmp).unlink(missing_ok=True)
+        # A failed write (a full disk, a file size limit) names the file the user asked for: the
+        # writer saw the temporary name, or none at all (zipfile, a library writing a stream).
+        if e.filename in (None, tmp, str(Path(tmp))):
             raise OSError(e.errno, e.strerror, str(path)) from None
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
