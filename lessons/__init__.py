@@ -1,32 +1,32 @@
-"""The lessons of PLOC Lab: their order, their folders, and which step each exercise replaces.
+"""The lessons of PLOC Lab, found by one registry: a lesson is a folder, and the folder declares it.
 
-Each lesson is a folder `lessons/NN_slug/` with `lesson.md` (the prose, also a page of the docs
-site) and `code.py` (runnable: `ploc lesson run N`). A lesson with an exercise also has
-`exercise.py`, the learner's template: one function to fill in, which `ploc lesson check N FILE`
-calls directly on its step's boundary cases (lessons/boundaries.py) and runs inside the reference
-pipeline (lessons/pipeline.py), comparing trace against trace with the reference
-(lessons/checker.py). Lessons 9 and 10 trace rays through the trees and put PLOC in its history. Worked solutions live in `lessons/solutions/`, out of the learner's way, and the
-test suite checks them.
+Each lesson is a package `lessons/lessonNN_slug/` holding
+
+- `__init__.py`: `TITLE = "..."` (the number and the slug come from the folder's name);
+- `lesson.md`: the prose, also the site page `lessons/NN_slug.md`;
+- `code.py`: runnable (`ploc lesson run N`), importable as `ploc.lessons.lessonNN_slug.code`;
+- for a lesson with an exercise: `exercise.py` (the learner's template: one function to fill in)
+  and `checks.py`, which declares `EXERCISE = Exercise(...)` (ploc.lessons.exercise): the function,
+  how it plugs into the specification's build, the pipeline runs, the boundary cases (probes) and
+  the hints for known mistakes. `ploc lesson check N FILE` (ploc.lessons.checker) reads nothing
+  else, so adding an exercise is one folder and no table to edit.
+
+Worked solutions live in `lessons/solutions/`, out of the learner's way (the test suite checks
+them), deliberately wrong ones in `lessons/solutions/wrong/`.
 """
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
+import re
 import runpy
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
-
-
-@dataclass(frozen=True)
-class Exercise:
-    """One step the learner writes: the function's name in the template and what it replaces."""
-
-    function: str   # the name the template defines, e.g. "nearest_neighbour"
-    step: str       # the pipeline step it replaces (a field of ploc.lessons.pipeline.Steps)
-    solution: str   # file name in lessons/solutions/
-    summary: str
+FOLDER = re.compile(r"lesson(\d\d)_([a-z0-9_]+)$")
 
 
 @dataclass(frozen=True)
@@ -34,11 +34,19 @@ class Lesson:
     number: int
     slug: str
     title: str
-    exercise: Exercise | None = None
+
+    @property
+    def package(self) -> str:
+        return f"{__name__}.{self.folder.name}"
 
     @property
     def folder(self) -> Path:
-        return ROOT / f"{self.number:02d}_{self.slug}"
+        return ROOT / f"lesson{self.number:02d}_{self.slug}"
+
+    @property
+    def name(self) -> str:
+        """The lesson's name on the site and in links: NN_slug (the page is lessons/NN_slug.md)."""
+        return f"{self.number:02d}_{self.slug}"
 
     @property
     def page(self) -> Path:
@@ -48,39 +56,38 @@ class Lesson:
     def code(self) -> Path:
         return self.folder / "code.py"
 
+    @cached_property
+    def exercise(self):
+        """The lesson's `checks.EXERCISE` (ploc.lessons.exercise.Exercise), or None."""
+        if not (self.folder / "checks.py").is_file():
+            return None
+        return importlib.import_module(f"{self.package}.checks").EXERCISE
+
     @property
     def template(self) -> Path | None:
-        return self.folder / "exercise.py" if self.exercise else None
+        return self.folder / self.exercise.template if self.exercise else None
 
     @property
     def solution(self) -> Path | None:
         return ROOT / "solutions" / self.exercise.solution if self.exercise else None
 
 
-LESSONS = (
-    Lesson(1, "bvh_and_sah", "BVHs and the SAH cost"),
-    Lesson(2, "agglomerative_clustering", "Agglomerative clustering and mutual pairs",
-           Exercise("merges_at", "merges_at", "02_merges_at.py",
-                    "the merge rule: does slot i create the node of a mutual pair?")),
-    Lesson(3, "morton_and_search", "Morton codes and the windowed nearest-neighbour search",
-           Exercise("nearest_neighbour", "nearest_neighbour", "03_nearest_neighbour.py",
-                    "the nearest-neighbour search in the window i-r .. i+r")),
-    Lesson(4, "the_ploc_loop", "The PLOC loop: search, merge, compaction",
-           Exercise("compaction", "compaction", "04_compaction.py",
-                    "the compaction: every surviving cluster's slot in the next array")),
-    Lesson(5, "subtree_collapsing", "Subtree collapsing",
-           Exercise("collapse_decision", "collapse_decision", "05_collapse_decision.py",
-                    "the collapse decision: the two SAH costs and whether a subtree becomes a leaf")),
-    Lesson(6, "gpu_versions", "The GPU versions",
-           Exercise("pack_key", "pack_key", "06_pack_key.py",
-                    "the packed 64-bit key (distance bits, tie code) that atomicMin compares")),
-    Lesson(7, "robustness_and_ties", "Numerical robustness and the tie rules",
-           Exercise("tie_key", "tie_key", "07_tie_key.py",
-                    "the tie rules: which candidate wins at equal distance")),
-    Lesson(8, "traces_and_debugging", "Reading a trace and debugging a build"),
-    Lesson(9, "rays_and_the_sah", "Tracing rays: the SAH predicts what rays pay"),
-    Lesson(10, "history", "From Walter et al. to H-PLOC: a short history"),
-)
+def discover() -> tuple[Lesson, ...]:
+    """Every lesson folder, in order; a gap or a duplicate number is an error in the tree."""
+    found = []
+    for folder in sorted(ROOT.iterdir()):
+        match = FOLDER.match(folder.name)
+        if match is None or not (folder / "__init__.py").is_file():
+            continue
+        package = importlib.import_module(f"{__name__}.{folder.name}")
+        found.append(Lesson(int(match[1]), match[2], package.TITLE))
+    numbers = [x.number for x in found]
+    if numbers != list(range(1, len(found) + 1)):
+        raise RuntimeError(f"the lesson folders in {ROOT} are numbered {numbers}, not 1 .. {len(found)}")
+    return tuple(found)
+
+
+LESSONS = discover()
 
 
 def get(number: int) -> Lesson:
@@ -93,7 +100,7 @@ def get(number: int) -> Lesson:
 
 
 def load_module(path: Path, name: str):
-    """Import a Python file by path (lesson folders start with a digit, so they are not packages)."""
+    """Import a Python file by path (a learner's file, a solution)."""
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -102,9 +109,9 @@ def load_module(path: Path, name: str):
 
 def load_code(number: int):
     """A lesson's code.py as a module, without running its main()."""
-    return load_module(get(number).code, f"lesson_{number:02d}_code")
+    return importlib.import_module(f"{get(number).package}.code")
 
 
 def run_code(number: int) -> None:
     """Run a lesson's code.py as a script (`ploc lesson run N`)."""
-    runpy.run_path(str(get(number).code), run_name="__main__")
+    runpy.run_module(f"{get(number).package}.code", run_name="__main__", alter_sys=True)

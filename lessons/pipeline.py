@@ -1,10 +1,10 @@
 """The lessons' pipeline: the specification's own build, with the step an exercise replaces swapped in.
 
-A table of the steps of ploc.reference.spec.sequential (the tie key, the nearest-neighbour search,
-the packed 64-bit key of the GPU search, the merge rule, the compaction and the collapse decision)
-with the specification's functions as defaults. `build` hands the table to the specification's
-`build_sequential`, so a learner's function runs inside the very loop it is judged against, and the
-two traces are compared (there is no second copy of the loop here).
+`build` hands a table of steps (ploc.reference.spec.sequential.Steps: the search, the merge rule,
+the compaction and the collapse decision, the specification's functions by default; a lesson's
+`checks.py` says how its learner's function enters it) to the specification's `build_sequential`,
+so a learner's function runs inside the very loop it is judged against, and the two traces are
+compared (there is no second copy of the loop here).
 
 What this file adds is a check of each step's output before the next step uses it, so a wrong
 function stops with a `StepError` naming the iteration and the cluster (a nearest neighbour outside
@@ -14,16 +14,16 @@ without a merge that would loop forever) instead of building a broken tree.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 
 from ploc.reference.spec import sequential
-from ploc.reference.spec.collapse import collapse_decision
 from ploc.reference.spec.result import BuildOutput
-from ploc.reference.spec.sequential import compaction, distance, merges_at, nearest_neighbour, tie_key
+from ploc.reference.spec.sequential import SPEC, Steps
+
+__all__ = ["SPEC", "Progress", "StepError", "Steps", "build"]
 
 
 class StepError(Exception):
@@ -40,57 +40,6 @@ class StepError(Exception):
         self.step, self.iteration, self.index, self.what = step, iteration, index, what
 
 
-def tie_code(i: int, j: int, ties: str) -> int:
-    """The tie rule as a small integer, smaller wins (lesson 6): the low 32 bits of a packed key.
-
-    robust: 2·|j - i|, plus 1 when j is on the side i does not prefer (even i prefers i+1);
-    paper:  j, so the lowest slot wins. The same codes as gpu/cuda (block/window.h) and gpu/gl.
-    """
-    if ties == "paper":
-        return j
-    preferred = (j > i) == (i % 2 == 0)
-    return 2 * abs(j - i) + (0 if preferred else 1)
-
-
-def packed_search(pack_key: Callable) -> Callable:
-    """A nearest-neighbour search that keeps only the minimum packed key, as a GPU's atomicMin does."""
-
-    def search(i: int, boxes: list, radius: int, ties: str):
-        best_j, best_key, best_d = -1, None, None
-        for j in range(max(0, i - radius), min(len(boxes), i + radius + 1)):
-            if j == i:
-                continue
-            d = distance(boxes[i], boxes[j])
-            key = pack_key(d, tie_code(i, j, ties))
-            if not isinstance(key, (int, np.integer)) or not 0 <= int(key) < 2**64:
-                raise StepError("pack_key", f"pack_key({d!r}, {tie_code(i, j, ties)}) returned {key!r}, "
-                                "not an integer in [0, 2^64)")
-            if best_key is None or int(key) < best_key:
-                best_j, best_key, best_d = j, int(key), d
-        return best_j, best_d
-
-    return search
-
-
-@dataclass(frozen=True)
-class Steps:
-    """The steps of one build; replace one to run a learner's function in the specification's loop."""
-
-    tie_key: Callable = tie_key
-    nearest_neighbour: Callable | None = None   # None: the window search with `tie_key`
-    pack_key: Callable | None = None            # set: the GPU-style search over packed keys
-    merges_at: Callable = merges_at
-    compaction: Callable = compaction
-    collapse_decision: Callable = collapse_decision
-
-    def search(self) -> Callable:
-        if self.nearest_neighbour is not None:
-            return self.nearest_neighbour
-        if self.pack_key is not None:
-            return packed_search(self.pack_key)
-        return functools.partial(nearest_neighbour, tie_key=self.tie_key)
-
-
 @dataclass
 class Progress:
     """What the build recorded so far, kept when a step fails: iterations as trace rows."""
@@ -99,11 +48,11 @@ class Progress:
     stage: str = "iterations"   # then "collapse"
 
 
-def build(boxes: np.ndarray, config, steps: Steps = Steps(), record=None, progress: Progress | None = None) -> BuildOutput:
+def build(boxes: np.ndarray, config, steps: Steps = SPEC, record=None, progress: Progress | None = None) -> BuildOutput:
     """ploc.reference.spec.sequential.build_sequential with `steps` in place of the specification's."""
     checker = _Checker(progress if progress is not None else Progress())
-    table = sequential.Steps(nearest_neighbour=checker.search(steps.search()), merges_at=steps.merges_at,
-                             compaction=steps.compaction, collapse_decision=steps.collapse_decision)
+    table = Steps(nearest_neighbour=checker.search(steps.nearest_neighbour), merges_at=steps.merges_at,
+                  compaction=steps.compaction, collapse_decision=steps.collapse_decision)
     return sequential.build_sequential(boxes, config, record, None, table, observe=checker.observe)
 
 
@@ -168,16 +117,22 @@ def _check_compaction(clusters, nn, new_node, merging, next_position, next_clust
     if len(next_clusters) != c - merges:
         raise StepError("compaction", f"the next cluster array has {len(next_clusters)} clusters; {c} clusters "
                         f"and {merges} merges leave {c - merges}", k)
+    emptied = {nn[i]: i for i in range(c) if merging[i]}  # the upper slot of a pair -> the slot that merged it
     for i in range(c):
         p = next_position[i]
         if p is None or p < 0:
             continue
+        if i in emptied:  # its cluster lives on inside the pair's new node: the slot has no next position
+            j = emptied[i]
+            raise StepError("compaction", f"next_position sends slot {i} to position {p}, but slot {i} is emptied: "
+                            f"its cluster {clusters[i]} merged with slot {j}'s into node {new_node[j]}, which slot "
+                            f"{j} holds; an emptied slot's next_position is -1", k, i)
         now = new_node[i] if new_node[i] >= 0 else clusters[i]
         if not p < len(next_clusters) or next_clusters[p] != now:
             held = next_clusters[p] if 0 <= p < len(next_clusters) else "nothing"
+            made = f"it created node {now} this iteration" if new_node[i] >= 0 else f"it still holds node {now}"
             raise StepError("compaction", f"next_position sends slot {i} to position {p}, which holds {held}; "
-                            f"slot {i}'s cluster is now node {now}", k, i)
-    emptied = {nn[i] for i in range(c) if merging[i]}
+                            f"{made}", k, i)
     alive = sorted(new_node[i] if merging[i] else clusters[i] for i in range(c) if i not in emptied)
     if sorted(int(x) for x in next_clusters) != alive:
         lost = sorted(set(alive) - {int(x) for x in next_clusters})

@@ -25,7 +25,7 @@ from ploc import lessons
 from ploc.lessons import ROOT as LESSONS_ROOT
 from ploc.lessons import LESSONS
 from ploc.lessons import pipeline
-from ploc.lessons.checker import CASES, check
+from ploc.lessons.checker.judge import check
 from ploc.reference import Config, load_scene
 from ploc.reference import build
 from ploc.reference.tools.build import primitive_boxes
@@ -34,12 +34,13 @@ from ploc.reference.spec.compare import compare_traces
 from ploc.reference.spec.trace import TraceRecorder
 from ploc.reference.io import load_trace
 
-EXERCISES = [x for x in LESSONS if x.exercise]
+# The exercises whose learner writes a Python step (a shader or a whole loop has its own judge and tests).
+EXERCISES = [x for x in LESSONS if x.exercise and x.exercise.judge is None]
 WRONG = LESSONS_ROOT / "solutions" / "wrong"
 
 # Every deliberately wrong solution, and what the checker must say about it first: the boundary
 # case that catches it (its rule) and the learner's value beside the reference's. The values are
-# worked out here from the rules and the probes' inputs (lessons/boundaries.py), not copied from a
+# worked out here from the rules and the probes' inputs (each lesson's checks.py), not copied from a
 # run: float32 bits by struct, keys by the packing the lesson states, rankings by the rule.
 
 
@@ -78,25 +79,32 @@ D_ROW = 2 * (6 * 1 + 1 * 0 + 0 * 6)
 TIE_HIGH = (TIE_MAX << 32 | f32_bits(ONE), 0 << 32 | f32_bits(NEXT))
 OVERLAP = (f32_bits(ONE) << 31 | TIE_MAX, f32_bits(NEXT) << 31 | 0)
 WRONG_VARIANTS = {
-    "02_upper_slot_merges.py": ("n = 2: the one pair; only the lower slot creates the node", "reference: True", "yours:     False"),
-    "03_window_one_short.py": ("n = 2: the only other slot",
+    "lesson02_upper_slot_merges.py": ("n = 2: the one pair; only the lower slot creates the node", "reference: True", "yours:     False"),
+    # The float32 contract: slot 1 between two candidates whose float32 distances tie (2 + 2^-10) while
+    # exactly slot 2 is nearer; the tie rule (odd 1 prefers the lower slot) gives 0, float64 gives 2.
+    "lesson03_float64_distance.py": ("float32 tie that exact arithmetic breaks", "reference: (j = 0, d = 2.0009765625",
+                                     "yours:     (j = 2, d = 2.0009765625"),
+    # Both costs round to the same float32 (kept, a tie) where exactly the leaf is cheaper.
+    "lesson05_float64_costs.py": ("a cost tie in float32 that exact arithmetic breaks", "collapsible = False",
+                                  "collapsible = True (that is the decision of exact or float64 costs"),
+    "lesson03_window_one_short.py": ("n = 2: the only other slot",
                                f"reference: (j = 1, d = {float(D_ROW)} (bits 0x{f32_bits(D_ROW):08x}))",
                                "at line 14 (return best_j, best_key[0])"),
-    "04_forgets_new_node.py": ("n = 2: one pair", "next_clusters = [20]", "yours:     next_position = [0, -1], next_clusters = [100]"),
-    "05_other_evaluation_order.py": ("one float32 step below the leaf cost",
+    "lesson04_forgets_new_node.py": ("n = 2: one pair", "next_clusters = [20]", "yours:     next_position = [0, -1], next_clusters = [100]"),
+    "lesson05_other_evaluation_order.py": ("one float32 step below the leaf cost",
                                      f"cost_interior = {float(BELOW_FOUR)!r} (bits 0x{f32_bits(BELOW_FOUR):08x})",
                                      f"cost_interior = 4.0 (bits 0x{f32_bits(4.0):08x})"),
-    "05_tie_collapses.py": ("an exact cost tie, adaptive", "collapsible = False", "collapsible = True"),  # strict <
-    "06_tie_code_high.py": (f"(1.0, {TIE_MAX}) < ({float(NEXT)!r}, 0)", "first key < second key",
+    "lesson05_tie_collapses.py": ("an exact cost tie, adaptive", "collapsible = False", "collapsible = True"),  # strict <
+    "lesson06_tie_code_high.py": (f"(1.0, {TIE_MAX}) < ({float(NEXT)!r}, 0)", "first key < second key",
                             f"{key_hex(TIE_HIGH[0])} > {key_hex(TIE_HIGH[1])}"),
-    "06_tie_code_overlaps_distance.py": (f"(1.0, {TIE_MAX}) < ({float(NEXT)!r}, 0)", "first key < second key",
+    "lesson06_tie_code_overlaps_distance.py": (f"(1.0, {TIE_MAX}) < ({float(NEXT)!r}, 0)", "first key < second key",
                                          f"{key_hex(OVERLAP[0])} > {key_hex(OVERLAP[1])}"),
     # The tie_key probe: an array of 10 slots, r = 4. Swapped parity: odd cluster 1 prefers 2 over 0,
     # so its keys are (offset 1, not preferred = 1) for 0 and (1, 0) for 2.
-    "07_parity_swapped.py": ("cluster 1 (odd, at the lower end",
+    "lesson07_parity_swapped.py": ("cluster 1 (odd, at the lower end",
                              "candidates best first: " + ", ".join(map(str, robust_ranking(1, 10, 4))),
                              "keys: 0: (1, 1), 2: (1, 0)"),
-    "07_parity_too_narrow.py": ("cluster 2 (even",
+    "lesson07_parity_too_narrow.py": ("cluster 2 (even",
                                 "candidates best first: " + ", ".join(map(str, robust_ranking(2, 10, 4))),
                                 "candidates best first: " + ", ".join(map(str, robust_ranking(2, 10, 4, False)))),
 }
@@ -114,7 +122,7 @@ def test_lesson_code_runs(number, capsys):
     assert len(out.splitlines()) >= 3, f"lesson {number} printed almost nothing:\n{out}"
 
 
-@pytest.mark.parametrize("lesson", LESSONS, ids=lambda x: x.folder.name)
+@pytest.mark.parametrize("lesson", LESSONS, ids=lambda x: x.name)
 def test_lesson_page_includes_what_exists(lesson):
     text = lesson.page.read_text()
     assert text.startswith("# ") or text.startswith("---"), f"{lesson.page}: no title"
@@ -126,7 +134,7 @@ def test_lesson_page_includes_what_exists(lesson):
         if section:
             assert f"--8<-- [start:{section}]" in source.read_text(), f"{path} has no section {section}"
     if lesson.exercise:
-        assert f'--8<-- "lessons/{lesson.folder.name}/exercise.py"' in text, "the page shows its exercise"
+        assert f'--8<-- "lessons/{lesson.folder.name}/{lesson.exercise.template}"' in text, "the page shows its exercise"
         assert f"ploc lesson check {lesson.number}" in text
 
 
@@ -147,7 +155,7 @@ def shown_code(text: str):
 @pytest.mark.parametrize("lesson", EXERCISES, ids=lambda x: x.exercise.function)
 def test_no_page_shows_an_exercises_answer_before_the_exercise(lesson):
     """The answer appears only folded after the exercise: never above it, nor on an earlier page."""
-    answers = ANSWERS[lesson.exercise.step]
+    answers = ANSWERS[lesson.exercise.function]
     text = lesson.page.read_text()
     exercise = text.index("## Exercise")
     for where, what, folded in shown_code(text):
@@ -170,7 +178,7 @@ def test_lesson_pages_say_how_to_read_them_on_their_own():
     for lesson in LESSONS:
         text = lesson.page.read_text()
         head = text[:text.index("<!-- /standalone -->")]
-        assert "<!-- standalone -->" in head and f"site/lessons/{lesson.folder.name}.html" in head, lesson.page
+        assert "<!-- standalone -->" in head and f"site/lessons/{lesson.name}.html" in head, lesson.page
 
 
 def test_lesson_list_and_json(capsys):
@@ -180,8 +188,8 @@ def test_lesson_list_and_json(capsys):
         assert x.title[:20] in out
     assert ploc(["lesson", "list", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["lessons"]
-    assert [r["number"] for r in rows] == list(range(1, len(LESSONS) + 1)) and len(rows) == 10
-    assert {r["number"] for r in rows if r["exercise"]} == {2, 3, 4, 5, 6, 7}
+    assert [r["number"] for r in rows] == list(range(1, len(LESSONS) + 1)) and len(rows) >= 10
+    assert {r["number"] for r in rows if r["exercise"]} >= {2, 3, 4, 5, 6, 7}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -215,7 +223,7 @@ def test_pipeline_with_packed_keys_is_the_reference():
         expected = build(scene, Config(radius=5, ties=ties), impl="sequential", record=True)
         recorder = TraceRecorder()
         output = pipeline.build(primitive_boxes(scene.primitives), expected.plan.run_config,
-                                pipeline.Steps(pack_key=solution.pack_key), recorder)
+                                lessons.get(6).exercise.plug(solution.pack_key), recorder)
         assert compare_traces(expected.trace, recorder.finish("lesson", expected.trace.config, output.bvh)) is None
 
 
@@ -236,7 +244,7 @@ def test_checker_passes_the_worked_solution(lesson):
     text = result.report()
     assert result.matches, text
     assert not result.boundary and "boundary cases (your function called directly): all agree" in text
-    assert text.count("\n  ok   ") == len(CASES[lesson.exercise.step]) + 1 and "FAIL" not in text
+    assert text.count("\n  ok   ") == len(lesson.exercise.runs) + 1 and "FAIL" not in text
     assert "matches the reference on every case, bit for bit" in text
 
 
@@ -255,14 +263,14 @@ def test_checker_rejects_the_template_helpfully(lesson):
 
 
 def test_every_wrong_variant_is_listed_and_every_exercise_has_one():
-    files = {p.name for p in WRONG.glob("0*.py")}
+    files = {p.name for p in WRONG.glob("lesson*.py")}
     assert files == set(WRONG_VARIANTS), files ^ set(WRONG_VARIANTS)
-    assert {int(name[:2]) for name in files} == {x.number for x in EXERCISES}
+    assert {int(name[6:8]) for name in files} == {x.number for x in EXERCISES}
 
 
 @pytest.mark.parametrize("name", sorted(WRONG_VARIANTS))
 def test_checker_fails_each_wrong_variant_and_shows_both_values(name, tmp_path):
-    number = int(name[:2])
+    number = int(name[6:8])
     picture = tmp_path / "first.png"
     result = check(number, WRONG / name, figure=picture)
     text = result.report()
@@ -312,27 +320,30 @@ def test_checker_names_the_first_differing_cluster_in_the_pipeline():
     assert (lower[0], first_id) == (3, 29) and (nns[21], nn(21, 2)) == (24, 22)
     copies_nn = robust_ranking(1, 33, 4)[0]  # 33 equal copies, r = 4: only the tie rule decides
     swapped_nn = 2  # the swapped parity: odd slot 1 prefers 1 + 1
+    # The upper slot merging: slot 3 creates no node, slot 4 does; every new id is the same count
+    # of merges, so the first difference is the merge flag of slot 3, not a shifted id elsewhere.
     cases = {2: ("builtin:teaching", f"first differing cluster: iteration 0, step mutual_merges, cluster {lower[0]}: "
-                                     f"new_node is {first_id} in the reference, -1 in yours"),
+                                     "merging is True in the reference, False in yours"),
              # the window one short on each side: r - 1 = 2
              3: ("builtin:teaching", f"first differing cluster: iteration 0, step nearest_neighbours, cluster 21: nn is {nns[21]} "
                                      f"in the reference, {nn(21, 2)} in yours"),
              7: ("builtin:copies:n=33", f"first differing cluster: iteration 0, step nearest_neighbours, cluster 1: nn is "
                                         f"{copies_nn} in the reference, {swapped_nn} in yours")}
     for number, (scene, expected) in cases.items():
-        (wrong,) = [WRONG / n for n in WRONG_VARIANTS if n.startswith(f"{number:02d}_") and "too_narrow" not in n]
+        (wrong,) = [WRONG / n for n in WRONG_VARIANTS if n.startswith(f"lesson{number:02d}_")
+                    and "too_narrow" not in n and "float64" not in n]
         result = check(number, wrong, figure=False)
         first = result.cases[0]
         assert first.case.scene == scene and not first.matches and expected in first.summary, result.report()
-    result = check(4, WRONG / "04_forgets_new_node.py", figure=False)
+    result = check(4, WRONG / "lesson04_forgets_new_node.py", figure=False)
     assert "iteration 0, cluster 3: next_position sends slot 3 to position 3" in result.report()
 
 
 def test_a_pipeline_divergence_is_drawn_side_by_side(tmp_path, monkeypatch):
     """A step right on every boundary but wrong in a scene: the picture is the two runs, from ploc.viz."""
     mine = tmp_path / "radius_plus_one.py"
-    mine.write_text("from ploc.reference.spec.sequential import distance, tie_key\n\n"
-                    "def nearest_neighbour(i, boxes, radius, ties):\n"
+    mine.write_text("from ploc.lessons.helpers import distance\n\n"
+                    "def nearest_neighbour(i, boxes, radius, ties, tie_key):\n"
                     "    if len(boxes) < 30:\n"
                     "        radius = radius  # small arrays: right\n"
                     "    else:\n"
@@ -340,7 +351,7 @@ def test_a_pipeline_divergence_is_drawn_side_by_side(tmp_path, monkeypatch):
                     "    window = [j for j in range(max(0, i - radius), min(len(boxes), i + radius + 1)) if j != i]\n"
                     "    j = min(window, key=lambda j: (distance(boxes[i], boxes[j]), tie_key(i, j, ties)))\n"
                     "    return j, distance(boxes[i], boxes[j])\n")
-    from ploc.lessons import checker_figure
+    from ploc.lessons.checker import figure as checker_figure
 
     panels = []
     draw_panel = checker_figure._panel
@@ -370,7 +381,7 @@ def test_the_time_limit_keeps_an_outer_timer():
     """A test runner's own SIGALRM timer survives the checker's per-call limit."""
     import signal
 
-    from ploc.lessons.limits import guarded
+    from ploc.lessons.checker.limits import guarded
 
     fired = []
     previous = signal.signal(signal.SIGALRM, lambda *_: fired.append(True))
@@ -429,7 +440,7 @@ def test_save_trace_writes_runs_that_view_compare_and_debug_open(tmp_path, capsy
     from ploc.reference import Trace
 
     out = tmp_path / "mine.trace"
-    assert ploc(["lesson", "check", "3", str(WRONG / "03_window_one_short.py"), "--save-trace", str(out),
+    assert ploc(["lesson", "check", "3", str(WRONG / "lesson03_window_one_short.py"), "--save-trace", str(out),
                  "--figure", str(tmp_path / "f.png")]) == 1
     text = capsys.readouterr().out
     reference = tmp_path / "mine.reference.trace"

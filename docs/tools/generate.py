@@ -66,8 +66,15 @@ def lesson_outputs(out: Path) -> list[Path]:
     written = []
     for lesson in ploc.lessons.LESSONS:
         buffer = io.StringIO()
-        with contextlib.redirect_stdout(buffer):
-            lesson_code(lesson.number).main()
+        folder = ROOT / "build" / "docs-lessons"  # what a lesson's code leaves behind (lesson 8's traces)
+        folder.mkdir(parents=True, exist_ok=True)
+        here = os.getcwd()
+        try:
+            os.chdir(folder)
+            with contextlib.redirect_stdout(buffer):
+                lesson_code(lesson.number).main()
+        finally:
+            os.chdir(here)
         path = out / "lessons" / f"{lesson.number:02d}.txt"
         with atomic_path(path) as tmp:
             tmp.write_text(buffer.getvalue())
@@ -78,13 +85,13 @@ def lesson_outputs(out: Path) -> list[Path]:
 
 def checker_reports(out: Path) -> list[Path]:
     """What `ploc lesson check N FILE` prints for each deliberately wrong solution."""
-    from ploc.lessons.checker import check
+    from ploc.lessons.checker.judge import check
 
     written = []
     for lesson in ploc.lessons.LESSONS:
-        if lesson.exercise is None:
+        if lesson.exercise is None or lesson.exercise.quoted_wrong is None:
             continue
-        wrong = sorted((ploc.lessons.ROOT / "solutions" / "wrong").glob(f"{lesson.number:02d}_*.py"))[0]  # the first, which the page quotes
+        wrong = ploc.lessons.ROOT / "solutions" / "wrong" / lesson.exercise.quoted_wrong  # the one its page quotes
         report = check(lesson.number, wrong.relative_to(ROOT)).report()
         path = out / "lessons" / f"check-{lesson.number:02d}-wrong.txt"
         with atomic_path(path) as tmp:

@@ -1,6 +1,6 @@
 """MkDocs hooks of the PLOC Lab site: pages and code made from the repository at build time.
 
-- The lessons: every `lessons/NN_slug/lesson.md` becomes the page `lessons/NN_slug.md`, read from
+- The lessons: every `lessons/lessonNN_slug/lesson.md` becomes the page `lessons/NN_slug.md`, read from
   its own file, so the page and the lesson folder are one text.
 - Directives, each an HTML comment on a line of its own, replaced before Markdown runs:
 
@@ -86,7 +86,7 @@ def on_files(files, config, **kwargs):
     for lesson in LESSONS:
         if not lesson.page.is_file():
             raise PluginError(f"lesson {lesson.number} has no page: {lesson.page} is missing")
-        files.append(File.generated(config, f"lessons/{lesson.folder.name}.md", abs_src_path=str(lesson.page)))
+        files.append(File.generated(config, f"lessons/{lesson.name}.md", abs_src_path=str(lesson.page)))
     lesson_figures(files, config)
     adopt_pages(files, config)
     return files

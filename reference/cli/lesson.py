@@ -12,7 +12,24 @@ runs the learner's code in a child process with a time limit per call (ploc.less
 
 from __future__ import annotations
 
+import argparse
+import math
+
 from ploc.reference.cli.common import emit_json
+
+TIME_LIMIT_RANGE = (0.001, 600.0)  # seconds per call of the learner's function: a step takes microseconds
+
+
+def time_limit(text: str) -> float:
+    """--time-limit SECONDS: a finite number in TIME_LIMIT_RANGE, else one line saying so."""
+    low, high = TIME_LIMIT_RANGE
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and low <= value <= high):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a time limit: give seconds from {low:g} to {high:g}")
+    return value
 
 
 def register(sub) -> None:
@@ -29,15 +46,17 @@ def register(sub) -> None:
 
     check = lesson_sub.add_parser("check", help="check your exercise against the reference, trace against trace")
     check.add_argument("number", type=int, help="lesson number (see `ploc lesson list`)")
-    check.add_argument("file", help="your copy of the lesson's exercise.py, with the function filled in")
+    check.add_argument("file", help="your copy of the lesson's exercise.py, with the function filled in "
+                                    "(a name that starts with '-': put it after --)")
     check.add_argument("--json", action="store_true", help="print one JSON object")
     check.add_argument("--save-trace", metavar="OUT.trace",
                        help="write your run (of the first case that differs) as a trace, and the reference's beside "
                             "it as OUT.reference.trace, for ploc view, ploc compare and ploc debug")
     check.add_argument("--figure", metavar="PNG",
                        help="where to draw the first difference (default: a file in the system's temp folder)")
-    check.add_argument("--time-limit", type=float, default=None, metavar="SECONDS",
-                       help="the limit on each call of your function (default 2 s)")
+    check.add_argument("--time-limit", type=time_limit, default=None, metavar="SECONDS",
+                       help=f"the limit on each call of your function (default 2 s; {TIME_LIMIT_RANGE[0]:g} to "
+                            f"{TIME_LIMIT_RANGE[1]:g})")
     check.set_defaults(run=run_check)
 
 
@@ -56,7 +75,7 @@ def run_list(args) -> int:
 
     table = Table(title="PLOC Lab lessons")
     for column in ("#", "lesson", "exercise"):
-        table.add_column(column)
+        table.add_column(column, overflow="fold")  # paths wrap, never cut
     for row in rows:
         ex = row["exercise"]
         table.add_row(str(row["number"]), f"{row['title']}\n[dim]{row['folder']}[/dim]",
@@ -76,12 +95,15 @@ def run_code(args) -> int:
 
 def run_check(args) -> int:
     # In a child process: nothing in the learner's file (an exit, a hang, a crash) can pass for success.
-    from ploc.lessons.checker import check_isolated
-    from ploc.lessons.limits import DEFAULT_SECONDS
+    from ploc.lessons.checker.isolation import check_isolated
+    from ploc.lessons.checker.limits import DEFAULT_SECONDS
+    from ploc.lessons.checker.traces import derived_paths
     from ploc.reference.cli.common import check_outputs, check_source_file
 
-    check_source_file(args.file)  # the reading and writing boundaries (archive.py)
-    check_outputs((args.save_trace, "--save-trace"), (args.figure, "--figure"), inputs=[args.file])
+    check_source_file(args.file)  # the reading and writing boundaries (reference/io)
+    derived = derived_paths(args.save_trace, [args.file])[1] if args.save_trace is not None else None
+    check_outputs((args.save_trace, "--save-trace"), (derived, "the reference's trace (from --save-trace)"),
+                  (args.figure, "--figure"), inputs=[args.file])
     result = check_isolated(args.number, args.file, save_trace=args.save_trace, figure=args.figure,
                             seconds=args.time_limit or DEFAULT_SECONDS)
     report = result.pop("report")

@@ -1,0 +1,3 @@
+"""Lesson 8 (its page lesson.md, its code code.py)."""
+
+TITLE = "Reading a trace and debugging a build"

@@ -1,0 +1,1 @@
+"""Worked solutions of the exercises (loaded by path by the checker and the tests)."""

@@ -1,0 +1,1 @@
+"""Deliberately wrong solutions: the tests check that the checker catches each."""
