@@ -147,8 +147,8 @@ def check_level3(t: TraceData, choices: Choices, leaf_lo, leaf_hi, factor: float
                             values={"candidate": cand, "candidate_distance": float(dc), "nn": int(nn[s]),
                                     "nn_distance": float(d_nn[s]), "radius": r, "ties": ties},
                             array=f"iterations/nn[{base + s}]")
-        if strict:
-            continue  # level 4 re-walks only the search; the merges were judged at level 3
+        if strict and from_nodes:
+            continue  # level 4 re-walks only the search; the merges were judged at level 3 (and pass again)
         mutual = nn[nn] == slots
         merging = mutual & (slots < nn)
         kept = ~(mutual & (slots > nn))

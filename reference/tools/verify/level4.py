@@ -52,7 +52,9 @@ def check_level4(t: TraceData, config: dict, spec: Choices, boxes, leaf_lo, leaf
         _check_ids(t)
     else:
         result.unchecked.append("the node ids and the children's order (needs iterations/clusters, nn, new_node and nodes/*)")
-    if t.has_nodes() and t.has("iterations/offsets", "sort/order") and (factor is not None or str(config["leaves"]) == "1"):
+    if str(config["leaves"]) != "1" and not t.has_collapse() and not t.has_bvh():
+        result.unchecked.append("the collapse (neither collapse/* nor bvh/* recorded)")
+    elif t.has_nodes() and t.has("iterations/offsets", "sort/order") and (factor is not None or str(config["leaves"]) == "1"):
         _check_collapse_and_bvh(t, config, factor)
     else:
         result.unchecked.append("the collapse and the canonical BVH (needs nodes/*, iterations/offsets, sort/order and the frame)")
