@@ -230,10 +230,10 @@ def test_the_radius_uniform_follows_the_radius_schedule():
 
 def test_encodings_are_the_cpp_builds():
     """Enum values by their index in the spec's tuples and leaves 0 = adaptive, as config.h says."""
-    header = (ROOT / "gpu/cuda/include/ploc/config.h").read_text()
+    header = (ROOT / "gpu/cuda/include/ploc/config_schema.h").read_text()
     ties = dict(re.findall(r"(\w+) = (\d+),", re.search(r"enum class Ties[^{]*{([^}]*)}", header).group(1)))
     assert {k: int(v) for k, v in ties.items()} == {rule: i for i, rule in enumerate(TIE_RULES)}
-    assert int(re.search(r"kAdaptive = (\d+);", header).group(1)) == uniforms.LEAVES_ADAPTIVE
+    assert int(re.search(r"kLeavesAdaptive = (\d+);", header).group(1)) == uniforms.LEAVES_ADAPTIVE
     constants = dict(uniforms.GLSL_CONSTANTS)
     assert constants == {"TIES_ROBUST": 0, "TIES_PAPER": 1, "LEAVES_ADAPTIVE": 0}
     text = programs.source("nearest_neighbours.comp")

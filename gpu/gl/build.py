@@ -40,6 +40,7 @@ from ploc.reference.spec.config import Config
 from ploc.reference.spec.errors import ConfigError, SceneError
 from ploc.reference.spec.geometry import frame_scale
 from ploc.reference.spec.result import BuildOutput, binary_bvh
+from ploc.reference.spec.schema.gl_state import OFFSET, WORDS_TOTAL
 from ploc.reference.spec.steps import TOTAL
 
 from ploc.gpu.gl.collapse import collapse_gl
@@ -51,7 +52,6 @@ from ploc.gpu.gl.sort import TILE, radix_sort
 from ploc.gpu.gl.timing import NO_TIMER, StageTimer
 from ploc.gpu.gl.uniforms import config_uniforms
 
-S_WORDS, S_CENTROID_LO, S_COUNT, S_NEXT_FREE, S_ARGS, S_BOX_LO = 32, 2, 8, 10, 16, 24  # as common.glsl
 
 _devices: dict[int, tuple[object, Device]] = {}  # id(ctx) -> (ctx, its Device); ctx kept so ids are not reused
 _build_lock = threading.Lock()  # one build at a time: a context is current on one thread only
@@ -83,12 +83,12 @@ def morton_uniforms(frame: morton.MortonFrame) -> dict:
 
 
 def initial_state(n: int) -> np.ndarray:
-    s = np.zeros(S_WORDS, np.uint32)
-    s[S_CENTROID_LO:S_CENTROID_LO + 3] = 0xFFFFFFFF
-    s[S_BOX_LO:S_BOX_LO + 3] = 0xFFFFFFFF
-    s[S_COUNT] = n
-    s[S_NEXT_FREE] = n - 1
-    s[S_ARGS:S_ARGS + 3] = (groups(n) if n > 1 else 0, 1, 1)
+    s = np.zeros(WORDS_TOTAL, np.uint32)
+    s[OFFSET["CENTROID_LO"]:OFFSET["CENTROID_LO"] + 3] = 0xFFFFFFFF  # atomicMin's identity
+    s[OFFSET["BOX_LO"]:OFFSET["BOX_LO"] + 3] = 0xFFFFFFFF
+    s[OFFSET["COUNT"]] = n
+    s[OFFSET["NEXT_FREE"]] = n - 1
+    s[OFFSET["ARGS"]:OFFSET["ARGS"] + 3] = (groups(n) if n > 1 else 0, 1, 1)
     return s
 
 
@@ -134,9 +134,10 @@ def _build(d: Device, boxes: np.ndarray, config: Config, uniforms: dict, record,
     # Step 2: Morton codes, as (hi, lo) words, after the one read back of the bounds: the layout
     # and the scales are chosen on the host, by the specification's own function.
     with timer("morton_codes"):
-        head = d.read(state, np.uint32, S_BOX_LO + 6)
-        exponent = int(head[1].view(np.int32))
-        bounds = [_from_ordered_bits(head[a:a + 3]) for a in (2, 5, S_BOX_LO, S_BOX_LO + 3)]
+        head = d.read(state, np.uint32, OFFSET["BOX_HI"] + 3)
+        exponent = int(head[OFFSET["EXPONENT"]].view(np.int32))
+        bounds = [_from_ordered_bits(head[OFFSET[w]:OFFSET[w] + 3])
+                  for w in ("CENTROID_LO", "CENTROID_HI", "BOX_LO", "BOX_HI")]
         frame = morton.frame_for(config, *bounds)
         keys_lo, keys_hi, values = d.buffer("keys lo", 4 * n), d.buffer("keys hi", 4 * n), d.buffer("values", 4 * n)
         d.run(d.kernel("morton_codes.comp"), groups(n), {0: centroids, 1: keys_lo, 2: keys_hi, 3: values,
@@ -158,7 +159,7 @@ def _build(d: Device, boxes: np.ndarray, config: Config, uniforms: dict, record,
     # Step 4: iterate until one cluster remains.
     loop = Iterations(d, n, state, node_boxes, children, clusters)
     iterations = loop.run(config, record, progress, timer)
-    final = d.read(state, np.uint32, 4, 4 * S_COUNT)
+    final = d.read(state, np.uint32, 4, 4 * OFFSET["COUNT"])
     parity = iterations & 1
     if final[parity] != 1 or final[2 + parity] != 0:
         raise RuntimeError(f"GL build ended with {final[parity]} clusters and next free id {final[2 + parity]} "

@@ -15,12 +15,13 @@ import numpy as np
 
 from ploc.reference.spec.bvh import Bvh
 from ploc.reference.spec.geometry import F32
+from ploc.reference.spec.schema.gl_state import OFFSET
 
 from ploc.gpu.gl.device import Device, groups
 from ploc.gpu.gl.scan import Scan
 from ploc.gpu.gl.timing import NO_TIMER
 
-S_TOTAL = 13  # as common.glsl
+S_TOTAL = OFFSET["TOTAL"]  # state.glsl's word
 COLLAPSE_NODE = np.dtype([("primitives", "<u4"), ("area", "<f4"), ("cost_leaf", "<f4"), ("cost_interior", "<f4"),
                           ("cost", "<f4"), ("collapsible", "<u4"), ("state", "<u4"), ("start", "<i4"),
                           ("leaf_of", "<i4"), ("new_id", "<i4")])  # collapse_node.glsl

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ploc.reference.spec.schema.gl_state import OFFSET
 from ploc.reference.spec.steps import fused
 
 from ploc.gpu.gl.device import WG, Device, groups
@@ -38,7 +39,7 @@ READBACK_EVERY = 8
 SHARED_RADII = (16, 64, 256, 512)  # 512: (256 + 1024) boxes x 24 bytes = 30 KB of shared memory
 MERGES_AND_COMPACTION = fused("mutual_merges", "compaction")  # compaction.comp's pass
 
-S_COUNT, S_ITERATIONS, S_ARGS = 8, 12, 16  # as common.glsl
+S_COUNT, S_ITERATIONS, S_ARGS = OFFSET["COUNT"], OFFSET["ITERATIONS"], OFFSET["ARGS"]  # state.glsl's words
 CLUSTER = np.dtype([("box", "<f4", 6), ("node", "<i4"), ("unused", "<i4")])  # cluster.glsl
 
 

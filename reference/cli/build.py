@@ -8,6 +8,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ploc.reference.spec.errors import ConfigError
+from ploc.reference.spec.schema import config as schema
 
 from ploc.reference.tools.build import build
 from ploc.reference.tools.refit import DEFAULT_THRESHOLD, DEFORMATIONS
@@ -54,11 +55,7 @@ def build_report(scene, args, trace_path=None) -> tuple[dict, object]:
         "scene": scene.name,
         "impl": result.plan.impl,
         "primitives": len(scene),
-        "radius": config.radius,
-        "ties": config.ties,
-        "leaves": config.leaves,
-        "morton_bits": config.morton_bits,
-        "morton_axes": config.morton_axes,
+        **config.to_json(),  # every Config field, by the table's names
         "iterations": result.iterations,
         "nodes": result.bvh.node_count,
         "leaf_count": result.bvh.leaf_count,
@@ -81,10 +78,9 @@ def build_report(scene, args, trace_path=None) -> tuple[dict, object]:
 
 def print_report(report: dict, console: Console) -> None:
     table = Table(title=f"PLOC build of {report['scene']}", show_header=False)
-    for key in ("impl", "primitives", "radius", "ties", "leaves", "morton_bits", "morton_axes", "iterations", "nodes",
-                "leaf_count", "depth"):
+    for key in ("impl", "primitives", *(f.name for f in schema.FIELDS), "iterations", "nodes", "leaf_count", "depth"):
         table.add_row(key, str(report[key]))
-    table.add_row("SAH cost", f"{report['sah_cost']:.3f}  (c_T = 3, c_I = 2)")
+    table.add_row("SAH cost", f"{report['sah_cost']:.3f}  (c_T = {report['c_t']:g}, c_I = {report['c_i']:g})")
     table.add_row("build time", f"{report['build_seconds'] * 1e3:.1f} ms")
     metrics = report.get("metrics", {})
     if "node_visits" in metrics.get("ray_cost", {}):

@@ -9,23 +9,60 @@ import json
 import os
 import sys
 
-from ploc.reference.spec.config import MORTON_AXES, MORTON_BITS, TIE_RULES, Config
+from ploc.reference.spec.config import Config
+from ploc.reference.spec.schema import config as schema
+
+AUTO = "auto"  # an option's value that leaves the field to the build plan (reference/tools/plan.py)
 
 
 def add_build_options(p) -> None:
+    """The scene, the execution, and one option per Config field, from the table (schema/config.py)."""
     from ploc.reference.tools import executions
 
     p.add_argument("scene", help="builtin:NAME[:k=v,...] or a mesh / .npy file (see `ploc scenes`)")
     p.add_argument("--impl", default="auto", choices=["auto", *executions.names(kind=None)],
                    help="which execution builds the tree (default: auto, the fastest available)")
-    p.add_argument("--radius", "-r", type=int, default=Config.radius, help="search radius r (default 14)")
-    p.add_argument("--ties", choices=TIE_RULES, default=Config.ties, help="tie rule (default robust)")
-    p.add_argument("--leaves", default=Config.leaves,
-                   help="1 (binary tree), adaptive (SAH collapse) or a maximum leaf size N (default 1)")
-    p.add_argument("--morton", choices=[*map(str, MORTON_BITS), "auto"], default=str(Config.morton_bits),
-                   help="Morton code bits; auto: 63 when many primitives crowd 30-bit cells (default 30)")
-    p.add_argument("--morton-axes", choices=[*MORTON_AXES, "auto"], default=Config.morton_axes,
-                   help="nonflat leaves flat axes out of the codes; auto: the same (default all)")
+    for field in schema.FIELDS:
+        _add_config_option(p, field)
+
+
+def _add_config_option(p, field: schema.Field) -> None:
+    default = "1" if field.kind == "leaves" else field.default
+    shown = str(default).lower() if field.kind == "bool" else default
+    help = f"{field.help} (default {shown})"
+    if field.auto:
+        help = f"{field.help}; auto: {field.auto} (default {shown})"
+    kwargs: dict = {"dest": field.name, "help": help, "default": default}
+    if field.kind in ("enum", "choice"):
+        kwargs["choices"] = [*map(str, field.choices), *([AUTO] if field.auto else [])]
+        kwargs["default"] = str(default)
+    elif field.kind == "int":
+        kwargs["type"] = int
+    elif field.kind == "float32":
+        kwargs["type"] = float
+    elif field.kind == "bool":
+        import argparse
+
+        kwargs["action"] = argparse.BooleanOptionalAction
+    p.add_argument(*field.cli_options, **kwargs)
+
+
+def config_from(args) -> Config:
+    """The Config the options give; a field set to `auto` keeps its default (see auto_from)."""
+    values = {}
+    for field in schema.FIELDS:
+        value = getattr(args, field.name)
+        if value == AUTO and field.auto:
+            value = field.default
+        elif field.kind == "choice":
+            value = int(value)
+        values[field.name] = value
+    return Config(**values)
+
+
+def auto_from(args) -> tuple[str, ...]:
+    """The Config fields left to the build plan (`auto` on the command line)."""
+    return tuple(f.name for f in schema.FIELDS if f.auto and getattr(args, f.name) == AUTO)
 
 
 def check_outputs(*paths_and_options, inputs=()) -> None:
@@ -124,29 +161,6 @@ def check_paper_ties_spec(spec: str, args) -> None:
             raise ConfigError(f"{spec}: --ties paper on {count} identical primitives takes {count - 1} "
                               f"iterations (quadratic time and trace); the limit is {limit} (set "
                               f"${MAX_PAPER_TIES.name} to allow more, or use --ties robust)")
-
-
-def config_from(args) -> Config:
-    """The Config the options give; a field set to `auto` keeps its default (see auto_from)."""
-    bits = Config.morton_bits if args.morton == "auto" else int(args.morton)
-    axes = Config.morton_axes if args.morton_axes == "auto" else args.morton_axes
-    config = Config(radius=args.radius, ties=args.ties, leaves=args.leaves, morton_bits=bits, morton_axes=axes)
-    # Every execution stores radius and leaf sizes in int32 (the trace format, the native module).
-    for name, value in (("--radius", config.radius), ("--leaves", config.max_leaf_size)):
-        if value is not None and value > INT32_MAX:
-            from ploc.reference.spec.errors import ConfigError
-
-            raise ConfigError(f"{name} {value} is above {INT32_MAX}, the largest value the executions store")
-    return config
-
-
-INT32_MAX = 2**31 - 1
-
-
-def auto_from(args) -> tuple[str, ...]:
-    """The Config fields left to the build plan (`auto` on the command line)."""
-    return tuple(name for name, value in (("morton_bits", args.morton), ("morton_axes", args.morton_axes))
-                 if value == "auto")
 
 
 def emit_json(obj) -> None:

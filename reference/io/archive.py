@@ -28,7 +28,8 @@ import numpy as np
 
 from ploc.reference.spec.errors import TraceError
 from ploc.reference.io.files import atomic_path, json_kind, parse_json, regular_input
-from ploc.reference.io.limits import MAX_ARCHIVE_MEMBERS, MAX_INFLATED_BYTES, MAX_META_BYTES, NPY_MAX_HEADER_BYTES
+from ploc.reference.io.limits import (MAX_ARCHIVE_MEMBERS, MAX_INFLATED_BYTES, MAX_META_BYTES, MAX_RATIO,
+                                      NPY_MAX_HEADER_BYTES, RATIO_FLOOR)
 
 # The dtypes an archive may hold: little-endian numbers a reader without numpy can decode.
 ARCHIVE_DTYPES = ("|u1", "|i1", "|b1", "<u2", "<i2", "<u4", "<i4", "<u8", "<i8", "<f4", "<f8")
@@ -151,6 +152,9 @@ def _read_open_archive(z: zipfile.ZipFile, source: str, fmt: str, max_version: i
                              f"only stored (0) and deflated (8) are read")
         if info.flag_bits & 0x1:
             raise TraceError(f"{source}: member {info.filename} is encrypted")
+        if info.file_size > RATIO_FLOOR:
+            MAX_RATIO.check(info.file_size // max(info.compress_size, 1), source,
+                            f"member {info.filename}: compression ratio")
         by_name[info.filename] = info
     if "meta.json" not in by_name:
         raise TraceError(f"{source}: not a {fmt} file (no meta.json member)")

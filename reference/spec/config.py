@@ -1,86 +1,64 @@
 """Build parameters: one documented `Config` shared by every execution.
 
 Every execution (sequential, vectorized, native, CUDA, GL) takes the same `Config` and must give
-the same tree for it, bit for bit. Each field says what it costs and what it buys.
+the same tree for it, bit for bit. The fields, their types, defaults, ranges, spellings and the
+words that refuse a bad value are declared once, in schema/config.py; this module makes the
+dataclass from that table, and `make schemas` makes the C++, Rust and CLI copies from it.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass
+import math
+
+import numpy as np
 
 from ploc.reference.spec.errors import ConfigError
+from ploc.reference.spec.schema import config as schema
+from ploc.reference.spec.schema.config import GROW_WARMUP  # noqa: F401  (re-exported: Config.radius_at's warm-up)
 
-TIE_RULES = ("robust", "paper")
-MORTON_BITS = (30, 63)
-RADIUS_SCHEDULES = ("fixed", "grow")
-MORTON_AXES = ("all", "nonflat")
-GROW_WARMUP = 3  # "grow": iterations 0 .. GROW_WARMUP-1 search with radius 1
+TIE_RULES = schema.BY_NAME["ties"].choices
+MORTON_BITS = schema.BY_NAME["morton_bits"].choices
+RADIUS_SCHEDULES = schema.BY_NAME["radius_schedule"].choices
+MORTON_AXES = schema.BY_NAME["morton_axes"].choices
 
 
-@dataclass(frozen=True)
-class Config:
-    """Parameters of one PLOC build.
+def _is_int(value) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
 
-    radius:       search radius r: cluster i looks at clusters i-r .. i+r of the current array.
-                  Larger r costs O(r) more distance evaluations per cluster per iteration and buys
-                  a lower SAH cost (the paper's default is 14; r >= n - 1 is exact agglomerative
-                  clustering for tie-free scenes).
-    ties:         "robust" (default): equal distances go to the nearer offset, then even i prefers
-                  i+1 and odd i prefers i-1 (copies of one triangle finish in ~log2 N iterations).
-                  "paper": the lowest index wins (the original code; N-1 iterations for N copies).
-    leaves:       "1" keeps one primitive per leaf (the binary tree, no collapsing);
-                  "adaptive" collapses subtrees bottom-up by SAH (c_I·SA·n < c_T·SA + C(L) + C(R));
-                  an integer k >= 2 collapses every subtree of at most k primitives.
-    morton_bits:  30 (10 bits per axis) or 63 (21 bits per axis). 63 bits cost twice the sort key
-                  width and buy fewer code collisions on large or very non-uniform scenes.
-    c_t, c_i:     SAH constants: cost of a traversal step and of a primitive intersection.
-    radius_schedule: "fixed" (default): every iteration searches with `radius`.
-                  "grow": radius 1 for the first GROW_WARMUP iterations, then one more per
-                  iteration up to `radius` (radius_at). The first iterations hold the most
-                  clusters and merge most of them even with r = 1, so this saves most of the
-                  search cost; it buys time and may cost SAH (docs/benchmarks.md measures it).
-    morton_extended: False (default): plain Morton codes. True: extended Morton codes (Vinkler,
-                  Bittner and Havran, HPG 2017): bits of each box's size are interleaved into
-                  the code (morton.py), same code width, fewer spatial bits. Costs nothing at
-                  build time; may buy SAH on scenes mixing large and small primitives.
-    morton_axes:  "all" (default): every axis gets morton_bits // 3 bits. "nonflat": an axis whose
-                  centroids do not spread (scale 0, e.g. a planar scene) is left out and its bits go
-                  to the other axes (morton.py). Costs nothing; buys finer codes on flat scenes.
-                  Not combined with morton_extended (which lays out the bits differently).
-    All these defaults keep every tree bit-identical to the executions that predate them.
-    """
 
-    radius: int = 14
-    ties: str = "robust"
-    leaves: str = "1"
-    morton_bits: int = 30
-    c_t: float = 3.0
-    c_i: float = 2.0
-    radius_schedule: str = "fixed"
-    morton_extended: bool = False
-    morton_axes: str = "all"
+def _valid(field: schema.Field, value) -> bool:
+    """Whether `value` is a value of `field` (leaves is checked by normalise_leaves)."""
+    kind = field.kind
+    if kind == "int":
+        return _is_int(value) and field.minimum <= value <= field.maximum
+    if kind == "choice":
+        return _is_int(value) and value in field.choices
+    if kind == "enum":
+        return isinstance(value, str) and value in field.choices
+    if kind == "bool":
+        return isinstance(value, bool)
+    if kind == "float32":  # positive and finite as every execution holds it: in float32
+        if not (_is_int(value) or isinstance(value, float)) or not 0 < value < math.inf:
+            return False
+        with np.errstate(over="ignore"):
+            return 0 < float(np.float32(min(value, 1e39))) < math.inf
+    raise AssertionError(f"schema/config.py: kind {kind!r} of {field.name} has no check")
+
+
+class _ConfigMethods:
+    """What a Config does besides holding its fields (the fields come from schema.FIELDS)."""
 
     def __post_init__(self) -> None:
-        if isinstance(self.radius, bool) or not isinstance(self.radius, int) or self.radius < 1:
-            raise ConfigError(f"radius must be an integer >= 1, got {self.radius!r}")
-        if self.ties not in TIE_RULES:
-            raise ConfigError(f"ties must be one of {', '.join(TIE_RULES)}, got {self.ties!r}")
-        object.__setattr__(self, "leaves", normalise_leaves(self.leaves))
-        if self.morton_bits not in MORTON_BITS:
-            raise ConfigError(f"morton_bits must be 30 or 63, got {self.morton_bits!r}")
-        for name in ("c_t", "c_i"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and value > 0 and value < float("inf")):
-                raise ConfigError(f"{name} must be a positive finite number, got {value!r}")
-        if self.radius_schedule not in RADIUS_SCHEDULES:
-            raise ConfigError(f"radius_schedule must be one of {', '.join(RADIUS_SCHEDULES)}, got {self.radius_schedule!r}")
-        if not isinstance(self.morton_extended, bool):
-            raise ConfigError(f"morton_extended must be true or false, got {self.morton_extended!r}")
-        if self.morton_axes not in MORTON_AXES:
-            raise ConfigError(f"morton_axes must be one of {', '.join(MORTON_AXES)}, got {self.morton_axes!r}")
-        if self.morton_axes != "all" and self.morton_extended:
-            raise ConfigError("morton_axes='nonflat' does not combine with morton_extended")
+        for field in schema.FIELDS:
+            value = getattr(self, field.name)
+            if field.kind == "leaves":
+                object.__setattr__(self, field.name, normalise_leaves(value))
+            elif not _valid(field, value):
+                raise ConfigError(field.refusal(value))
+        for rule in schema.RULES:
+            if all(getattr(self, name) == value for name, value in rule.when):
+                raise ConfigError(rule.message)
 
     @property
     def collapses(self) -> bool:
@@ -106,22 +84,33 @@ class Config:
 
     @classmethod
     def from_json(cls, data: dict) -> "Config":
-        fields = {f.name for f in dataclasses.fields(cls)}
-        unknown = set(data) - fields
+        unknown = set(data) - set(schema.BY_NAME)
         if unknown:
-            raise ConfigError(f"unknown config fields: {', '.join(sorted(unknown))}")
+            raise ConfigError(schema.UNKNOWN_FIELDS.format(names=", ".join(sorted(unknown))))
         return cls(**data)
 
 
+def _docstring() -> str:
+    lines = ["Parameters of one PLOC build (schema/config.py declares each field).", ""]
+    for f in schema.FIELDS:
+        lines.append(f"{f.name} = {f.default!r}: {f.help}. {f.doc}")
+    lines += ["", "All these defaults keep every tree bit-identical to the executions that predate them."]
+    return "\n".join(lines)
+
+
+Config = dataclasses.make_dataclass(
+    "Config", [(f.name, type(f.default), dataclasses.field(default=f.default)) for f in schema.FIELDS],
+    bases=(_ConfigMethods,), frozen=True, namespace={"__doc__": _docstring()})
+Config.__module__ = __name__  # pickles and reprs as ploc.reference.spec.config.Config
+
+
 def normalise_leaves(value) -> str:
-    """Accept 1, "1", "adaptive" or an integer >= 1 (as int or str); return the canonical string."""
+    """Accept 1, "1", "adaptive" or an integer >= 1 (as int or decimal digits); the canonical string."""
+    field = schema.BY_NAME["leaves"]
     text = str(value).strip().lower()
     if text == "adaptive":
         return text
-    try:
-        size = int(text)
-    except ValueError:
-        size = 0
-    if size < 1:
-        raise ConfigError(f"leaves must be 1, 'adaptive' or a maximum leaf size >= 1, got {value!r}")
+    size = int(text) if text.isascii() and text.isdigit() else 0
+    if not field.minimum <= size <= field.maximum:
+        raise ConfigError(field.refusal(value))
     return str(size)

@@ -5,25 +5,9 @@ are compared to the first step, iteration and cluster where they diverge. A trac
 `.npy` arrays and a `meta.json` (archive.py). Per-iteration arrays are concatenated over all
 iterations with an offsets array, so a million-primitive run stays a handful of flat arrays.
 
-    frame/exponent            (1,)   int32   E: the normalised frame scales by 2^-E (geometry.py)
-    morton/frame_lo, _hi      (3,)   float32 centroid bounds in the normalised frame
-    morton/frame_scale        (3,)   float32 quantisation scale per axis (0 = flat axis)
-    morton/codes              (N,)   uint64  Morton code of each primitive, input order
-    sort/order                (N,)   int32   primitive indices sorted by (code, index)
-    nodes/lo, nodes/hi        (2N-1, 3) float32  the binary tree's node boxes
-    nodes/left, nodes/right   (2N-1,) int32  its children (-1 for the N leaves at N-1 ..)
-    iterations/offsets        (K+1,) int64   iteration k owns entries offsets[k] : offsets[k+1]
-    iterations/clusters       (sum,) int32   the cluster array: node id per slot, at the start
-    iterations/nn             (sum,) int32   nearest neighbour of each slot (a slot index)
-    iterations/distance       (sum,) float32 d(i, nn(i)) = SA of the union, normalised frame
-    iterations/new_node       (sum,) int32   node id created at slot i by a merge, else -1
-    iterations/next_position  (sum,) int32   slot in the next cluster array, -1 if emptied
-    collapse/*                (2N-1,)        per binary node (only when leaves != 1):
-        primitives int32, area float32, cost_leaf float32, cost_interior float32 (inf for a
-        primitive leaf), cost float32, collapsible uint8, state uint8 (0 invalid, 1 interior,
-        2 leaf), new_id int32 (-1 for invalid nodes)
-    bvh/*                     the final canonical BVH (bvh.py)
-    scene/triangles           (N, 3, 3) float32, optional: the input, for 3D views
+The arrays, their dtypes, shapes (in N primitives, M = 2N - 1 binary nodes, K iterations, S
+iteration entries, B BVH nodes), the step that records each and when it is present are declared
+once, in schema/trace.py; this module checks and records traces by that table.
 """
 
 from __future__ import annotations
@@ -37,24 +21,13 @@ from ploc.reference.spec.bvh import Bvh, check_bvh_arrays, check_tree_links
 from ploc.reference.spec.collapse import STATE_INTERIOR, STATE_INVALID, STATE_LEAF  # noqa: F401 (the trace's collapse/state values)
 from ploc.reference.spec.config import Config
 from ploc.reference.spec.errors import TraceError
+from ploc.reference.spec.schema import trace as schema
+from ploc.reference.spec.schema.trace import FORMAT, VERSION  # noqa: F401 (meta.json's format and version)
 
-FORMAT = "ploc-trace"
-VERSION = 1
-ITERATION_FIELDS = ("clusters", "nn", "distance", "new_node", "next_position")
-COLLAPSE_FIELDS = ("primitives", "area", "cost_leaf", "cost_interior", "cost", "collapsible", "state", "new_id")
+ITERATION_FIELDS = tuple(a.field for a in schema.group("iterations") if a.name != "iterations/offsets")
+COLLAPSE_FIELDS = tuple(a.field for a in schema.group("collapse"))
 # Which step (steps.py) records each array: the trace is the steps' output, in their vocabulary.
-STEP_OF = {
-    "frame/exponent": "boxes",
-    "morton/frame_lo": "morton_codes", "morton/frame_hi": "morton_codes", "morton/frame_scale": "morton_codes",
-    "morton/codes": "morton_codes",
-    "sort/order": "sort",
-    "iterations/offsets": "compaction", "iterations/clusters": "compaction",
-    "iterations/nn": "nearest_neighbours", "iterations/distance": "nearest_neighbours",
-    "iterations/new_node": "mutual_merges", "nodes/lo": "mutual_merges", "nodes/hi": "mutual_merges",
-    "nodes/left": "mutual_merges", "nodes/right": "mutual_merges",
-    "iterations/next_position": "compaction",
-    **{f"collapse/{f}": "collapse" for f in COLLAPSE_FIELDS},
-}
+STEP_OF = {a.name: a.step for a in schema.ARRAYS if a.step is not None}
 
 
 @dataclass
@@ -100,21 +73,12 @@ class Trace:
 
 
 
-# The schema every reader relies on (docs/trace-format.md): dtypes and lengths by N (primitives),
-# M = 2N - 1 (binary nodes), K (iterations) and S (the iteration entries); checked before any
-# array is used, so a viewer may index and walk the arrays without bounds checks or a cycle guard.
+# The table's arrays every reader relies on, with their shapes for N = n, K = k, S = s; checked
+# before any array is used, so a viewer may index and walk the arrays without bounds checks or a
+# cycle guard. The BVH's arrays are checked by bvh.py, the optional ones where present.
 def _schema(n: int, k: int, s: int) -> dict[str, tuple[str, tuple[int, ...]]]:
-    m = 2 * n - 1
-    schema = {"frame/exponent": ("<i4", (1,)), "morton/frame_lo": ("<f4", (3,)), "morton/frame_hi": ("<f4", (3,)),
-              "morton/frame_scale": ("<f4", (3,)), "morton/codes": ("<u8", (n,)), "sort/order": ("<i4", (n,)),
-              "nodes/lo": ("<f4", (m, 3)), "nodes/hi": ("<f4", (m, 3)), "nodes/left": ("<i4", (m,)),
-              "nodes/right": ("<i4", (m,)), "iterations/offsets": ("<i8", (k + 1,))}
-    schema.update({f"iterations/{f}": ("<f4" if f == "distance" else "<i4", (s,)) for f in ITERATION_FIELDS})
-    return schema
-
-
-COLLAPSE_DTYPES = dict(primitives="<i4", area="<f4", cost_leaf="<f4", cost_interior="<f4", cost="<f4",
-                       collapsible="|u1", state="|u1", new_id="<i4")
+    return {a.name: (a.dtype, schema.shape(a, n, k, s)) for a in schema.ARRAYS
+            if a.presence == "always" and a.group != "bvh"}
 
 
 def _fail(source: str, text: str):
@@ -187,12 +151,17 @@ def check_trace(meta: dict, arrays: dict[str, np.ndarray], source: str) -> None:
     present = [f for f in COLLAPSE_FIELDS if f"collapse/{f}" in arrays]
     if present:
         for f in COLLAPSE_FIELDS:
-            _check_array(arrays, f"collapse/{f}", COLLAPSE_DTYPES[f], (2 * n - 1,), source)
+            a = schema.BY_NAME[f"collapse/{f}"]
+            _check_array(arrays, a.name, a.dtype, schema.shape(a, n, k, max(s, 0)), source)
         _check_range(arrays["collapse/state"], 0, 3, "collapse/state", source, "node")
         _check_range(arrays["collapse/new_id"], -1, 2 * n - 1, "collapse/new_id", source, "node")
     if "scene/triangles" in arrays:
-        _check_array(arrays, "scene/triangles", "<f4", (n, 3, 3), source)
+        a = schema.BY_NAME["scene/triangles"]
+        _check_array(arrays, a.name, a.dtype, schema.shape(a, n, k, max(s, 0)), source)
     check_bvh_arrays({name: arrays.get(f"bvh/{name}") for name, _ in BVH_ARRAYS}, source, prefix="bvh/")
+
+
+_DTYPE = {a.name: np.dtype(a.dtype) for a in schema.ARRAYS}
 
 
 class TraceRecorder:
@@ -202,41 +171,40 @@ class TraceRecorder:
         self.arrays: dict[str, np.ndarray] = {}
         self._iterations: list[tuple[np.ndarray, ...]] = []
 
+    def _put(self, name: str, values) -> None:
+        self.arrays[name] = np.asarray(values, dtype=schema.BY_NAME[name].dtype)
+
     def morton(self, exponent: int, frame, codes: np.ndarray, order: np.ndarray) -> None:
-        self.arrays["frame/exponent"] = np.array([exponent], dtype=np.int32)
-        self.arrays["morton/frame_lo"] = np.asarray(frame.lo, dtype=np.float32)
-        self.arrays["morton/frame_hi"] = np.asarray(frame.hi, dtype=np.float32)
-        self.arrays["morton/frame_scale"] = np.asarray(frame.scale, dtype=np.float32)
-        self.arrays["morton/codes"] = np.asarray(codes, dtype=np.uint64)
-        self.arrays["sort/order"] = np.asarray(order, dtype=np.int32)
+        self._put("frame/exponent", [exponent])
+        self._put("morton/frame_lo", frame.lo)
+        self._put("morton/frame_hi", frame.hi)
+        self._put("morton/frame_scale", frame.scale)
+        self._put("morton/codes", codes)
+        self._put("sort/order", order)
 
     def iteration(self, clusters, nn, distance, new_node, next_position) -> None:
-        dtypes = (np.int32, np.int32, np.float32, np.int32, np.int32)
-        row = tuple(np.asarray(a, dtype=t) for a, t in zip((clusters, nn, distance, new_node, next_position), dtypes))
-        self._iterations.append(row)
+        values = (clusters, nn, distance, new_node, next_position)
+        self._iterations.append(tuple(np.asarray(a, dtype=_DTYPE[f"iterations/{f}"])
+                                      for a, f in zip(values, ITERATION_FIELDS)))
 
     def nodes(self, lo, hi, left, right) -> None:
-        self.arrays["nodes/lo"] = np.asarray(lo, dtype=np.float32)
-        self.arrays["nodes/hi"] = np.asarray(hi, dtype=np.float32)
-        self.arrays["nodes/left"] = np.asarray(left, dtype=np.int32)
-        self.arrays["nodes/right"] = np.asarray(right, dtype=np.int32)
+        for name, values in (("lo", lo), ("hi", hi), ("left", left), ("right", right)):
+            self._put(f"nodes/{name}", values)
 
     def collapse(self, **fields: np.ndarray) -> None:
-        dtypes = dict(primitives=np.int32, area=np.float32, cost_leaf=np.float32, cost_interior=np.float32,
-                      cost=np.float32, collapsible=np.uint8, state=np.uint8, new_id=np.int32)
         for name in COLLAPSE_FIELDS:
-            self.arrays[f"collapse/{name}"] = np.asarray(fields[name], dtype=dtypes[name])
+            self._put(f"collapse/{name}", fields[name])
 
     def finish(self, execution: str, config: Config, bvh: Bvh, scene_triangles: np.ndarray | None = None) -> Trace:
         counts = [len(row[0]) for row in self._iterations]
         self.arrays["iterations/offsets"] = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         for f, column in zip(ITERATION_FIELDS, zip(*self._iterations) if self._iterations else [[]] * 5):
-            dtype = np.float32 if f == "distance" else np.int32
+            dtype = _DTYPE[f"iterations/{f}"]
             self.arrays[f"iterations/{f}"] = np.concatenate(column).astype(dtype) if counts else np.zeros(0, dtype)
         for name, a in bvh.arrays().items():
             self.arrays[f"bvh/{name}"] = a
         if scene_triangles is not None:
-            self.arrays["scene/triangles"] = np.asarray(scene_triangles, dtype=np.float32)
+            self._put("scene/triangles", scene_triangles)
         from ploc.reference.spec import __version__
 
         meta = {

@@ -172,40 +172,105 @@ nb::dict bench(Boxes boxes, const ploc::Config& config, int repeats, const ploc:
 }
 
 // ploc::Config as one Python class whose attributes are ploc.reference.spec.config.Config's,
-// spelled as Python spells them (enum values as strings, leaves "adaptive" or a size): the
-// wrapper copies a Config field by field (native.py, cxx_config), so a field either side lacks
-// fails there by name. FIELDS lists them in the dataclass's order.
-template <class Enum>
-void enum_field(nb::class_<ploc::Config>& c, const char* name, Enum ploc::Config::*field) {
-  c.def_prop_rw(
-      name, [field](const ploc::Config& self) { return std::string(ploc::to_string(self.*field)); },
-      [field](ploc::Config& self, const std::string& text) { self.*field = ploc::parse<Enum>(text); });
+// spelled as Python spells them (enum values as strings, leaves "adaptive" or a size), every
+// field bound from config_schema.h's list: the wrapper copies a Config field by field (native.py,
+// cxx_config). A setter refuses what the field cannot hold (a value of another type, an integer
+// beyond int32, a float that is not positive and finite in float32) with config.py's words and
+// the value as Python's repr writes it; an integer out of the field's range is held, and refused
+// by check() and by every build (config.h), so the C++ API's own check stays reachable.
+std::string shown(nb::handle v) { return nb::cast<std::string>(nb::repr(v)); }
+bool is_int(nb::handle v) { return PyLong_Check(v.ptr()) && !PyBool_Check(v.ptr()); }
+
+// Every setter takes any Python value, None included, and refuses what is not the field's.
+const auto kAnyValue = nb::for_setter(nb::arg("value").none());
+
+template <class Refuse>
+int64_t int_of(nb::handle v, Refuse refuse) {
+  if (!is_int(v)) refuse(shown(v));
+  int overflow = 0;
+  const long long x = PyLong_AsLongLongAndOverflow(v.ptr(), &overflow);
+  if (overflow || (x == -1 && PyErr_Occurred())) {
+    PyErr_Clear();
+    refuse(shown(v));
+  }
+  return x;
 }
+
+template <class Refuse>
+double float_of(nb::handle v, Refuse refuse) {
+  if (!is_int(v) && !PyFloat_Check(v.ptr())) refuse(shown(v));
+  const double x = PyFloat_AsDouble(v.ptr());  // an int too large for a double raises: refused
+  if (x == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    refuse(shown(v));
+  }
+  return x;
+}
+
+#define PLOC_BIND_INT(name)                                                               \
+  config.def_prop_rw(                                                                      \
+      #name, [](const ploc::Config& c) { return c.name; },                               \
+      [](ploc::Config& c, nb::handle v) {                                                  \
+        const int64_t x = int_of(v, ploc::refuse_##name);                                  \
+        if (x < INT32_MIN || x > INT32_MAX) ploc::refuse_##name(shown(v));                 \
+        c.name = static_cast<int32_t>(x); /* a value out of range is check()'s to refuse */ \
+      }, kAnyValue);
+#define PLOC_BIND_CHOICE(name) PLOC_BIND_INT(name)
+#define PLOC_BIND_FLOAT32(name)                                                           \
+  config.def_prop_rw(                                                                      \
+      #name, [](const ploc::Config& c) { return c.name; },                               \
+      [](ploc::Config& c, nb::handle v) {                                                  \
+        const double x = float_of(v, ploc::refuse_##name);                                 \
+        if (!ploc::valid_##name(x)) ploc::refuse_##name(shown(v));                         \
+        c.name = static_cast<float>(x); /* rounded to nearest, as np.float32(config.name) */ \
+      }, kAnyValue);
+#define PLOC_BIND_BOOL(name)                                                              \
+  config.def_prop_rw(                                                                      \
+      #name, [](const ploc::Config& c) { return c.name; },                               \
+      [](ploc::Config& c, nb::handle v) {                                                  \
+        if (!PyBool_Check(v.ptr())) ploc::refuse_##name(shown(v));                         \
+        c.name = v.ptr() == Py_True;                                                       \
+      }, kAnyValue);
+#define PLOC_BIND_ENUM(name)                                                              \
+  config.def_prop_rw(                                                                      \
+      #name, [](const ploc::Config& c) { return std::string(ploc::to_string(c.name)); }, \
+      [](ploc::Config& c, nb::handle v) {                                                  \
+        if (!PyUnicode_Check(v.ptr())) ploc::refuse_##name(shown(v));                      \
+        c.name = ploc::parse<decltype(c.name)>(nb::cast<std::string>(v), shown(v));        \
+      }, kAnyValue);
+#define PLOC_BIND_LEAVES(name) /* config.normalise_leaves: str(value).strip().lower() */  \
+  config.def_prop_rw(                                                                      \
+      #name, [](const ploc::Config& c) { return ploc::leaves_to_string(c.name); },       \
+      [](ploc::Config& c, nb::handle v) {                                                  \
+        const nb::object text = nb::str(v).attr("strip")().attr("lower")();                \
+        c.name = ploc::parse_leaves(nb::cast<std::string>(text), shown(v));                \
+      }, kAnyValue);
+#define PLOC_BIND_FIELD(name, kind) PLOC_BIND_##kind(name)
+
+// Config(radius=14, ties='robust', ...) as Python's dataclass repr writes it.
+#define PLOC_REPR_INT(name) ploc::repr_int(c.name)
+#define PLOC_REPR_CHOICE(name) ploc::repr_int(c.name)
+#define PLOC_REPR_FLOAT32(name) ploc::repr_float(c.name)
+#define PLOC_REPR_BOOL(name) ploc::repr_bool(c.name)
+#define PLOC_REPR_ENUM(name) ploc::repr_str(ploc::to_string(c.name))
+#define PLOC_REPR_LEAVES(name) ploc::repr_str(ploc::leaves_to_string(c.name))
+#define PLOC_REPR_FIELD(name, kind) parts.push_back(#name "=" + PLOC_REPR_##kind(name));
 
 void bind_config(nb::module_& m) {
   nb::class_<ploc::Config> config(m, "Config", "ploc::Config: the fields of ploc.reference.spec.config.Config");
   config.def(nb::init<>())
-      .def_rw("radius", &ploc::Config::radius)
-      .def_prop_rw(
-          "leaves", [](const ploc::Config& c) { return ploc::leaves_to_string(c.leaves); },
-          [](ploc::Config& c, nb::handle value) { c.leaves = ploc::parse_leaves(nb::cast<std::string>(nb::str(value))); })
-      .def_rw("morton_bits", &ploc::Config::morton_bits)
-      .def_rw("c_t", &ploc::Config::c_t)  // float32, rounded to nearest as np.float32(config.c_t)
-      .def_rw("c_i", &ploc::Config::c_i)
-      .def_rw("morton_extended", &ploc::Config::morton_extended)
       .def("check", [](const ploc::Config& c) { ploc::check(c); }, "ValueError where config.py would raise")
       .def("__repr__", [](const ploc::Config& c) {
-        return "Config(radius=" + std::to_string(c.radius) + ", ties='" + ploc::to_string(c.ties) + "', leaves='" +
-               ploc::leaves_to_string(c.leaves) + "', morton_bits=" + std::to_string(c.morton_bits) +
-               ", c_t=" + std::to_string(c.c_t) + ", c_i=" + std::to_string(c.c_i) + ", radius_schedule='" +
-               ploc::to_string(c.radius_schedule) + "', morton_extended=" + (c.morton_extended ? "True" : "False") +
-               ", morton_axes='" + ploc::to_string(c.morton_axes) + "')";
+        std::vector<std::string> parts;
+        PLOC_CONFIG_FIELDS(PLOC_REPR_FIELD)
+        std::string out = "Config(";
+        for (size_t i = 0; i < parts.size(); ++i) out += (i ? ", " : "") + parts[i];
+        return out + ")";
       });
-  enum_field(config, "ties", &ploc::Config::ties);
-  enum_field(config, "radius_schedule", &ploc::Config::radius_schedule);
-  enum_field(config, "morton_axes", &ploc::Config::morton_axes);
-  config.attr("FIELDS") = nb::make_tuple("radius", "ties", "leaves", "morton_bits", "c_t", "c_i", "radius_schedule",
-                                         "morton_extended", "morton_axes");
+  PLOC_CONFIG_FIELDS(PLOC_BIND_FIELD)
+  nb::list fields;
+  for (const char* name : ploc::kConfigFields) fields.append(name);
+  config.attr("FIELDS") = nb::tuple(fields);
   m.attr("GROW_WARMUP") = ploc::kGrowWarmup;
   m.attr("MAX_PRIMITIVES") = ploc::kMaxPrimitives;
 

@@ -1,7 +1,8 @@
 //! The reading boundary for archives (a zip of `.npy` members plus `meta.json`, written by
 //! reference/io/archive.py): declared limits, checked before anything a file claims is allocated
 //! and enforced while inflating, each named in its error with the environment variable that raises
-//! it. The limits, their names and their defaults are reference/io/limits.py's (docs/limits.md):
+//! it. The limits, their names and their defaults are reference/io/limits.py's (docs/limits.md),
+//! generated into schema.rs by `make schemas`:
 //!
 //!   PLOC_MAX_PRIMITIVES       primitives of the traced scene (meta.json `primitives`)
 //!   PLOC_MAX_ARCHIVE_MEMBERS  members of the zip, counted from its end record before the directory
@@ -24,28 +25,16 @@ use serde_json::Value;
 
 use crate::npy::{self, RawArray};
 
-/// A declared limit: a default, overridable by the environment variable `name`.
-#[derive(Clone, Copy, Debug)]
-pub struct Limit {
-    pub name: &'static str,
-    pub default: u64,
-    pub unit: &'static str,
-}
-
-pub const MAX_PRIMITIVES: Limit = Limit { name: "PLOC_MAX_PRIMITIVES", default: 50_000_000, unit: "primitives" };
-pub const MAX_ARCHIVE_MEMBERS: Limit = Limit { name: "PLOC_MAX_ARCHIVE_MEMBERS", default: 128, unit: "members" };
-pub const MAX_INFLATED_BYTES: Limit = Limit { name: "PLOC_MAX_INFLATED_BYTES", default: 8 << 30, unit: "bytes" };
-pub const MAX_META_BYTES: Limit = Limit { name: "PLOC_MAX_META_BYTES", default: 1 << 20, unit: "bytes" };
-pub const MAX_NESTING_DEPTH: Limit = Limit { name: "PLOC_MAX_NESTING_DEPTH", default: 256, unit: "levels" };
-pub const MAX_RATIO: Limit = Limit { name: "PLOC_MAX_RATIO", default: 1100, unit: "to 1" };
-/// numpy's read_array_header cap; the headers the reference writes are 128 bytes.
-pub const NPY_MAX_HEADER_BYTES: usize = 10_000;
-/// serde_json's own recursion cap: deeper JSON is refused whatever PLOC_MAX_NESTING_DEPTH says.
+// The limits, their names, defaults and units: reference/io/limits.py, through the generated schema.rs.
+pub use crate::schema::{
+    Limit, MAX_ARCHIVE_MEMBERS, MAX_INFLATED_BYTES, MAX_META_BYTES, MAX_NESTING_DEPTH, MAX_PRIMITIVES, MAX_RATIO,
+    NPY_MAX_HEADER_BYTES, RATIO_FLOOR,
+};
+/// serde_json's own recursion cap: deeper JSON is refused even where $PLOC_MAX_NESTING_DEPTH is
+/// raised above it (MAX_NESTING_DEPTH's default is this depth, so by default both readers agree).
 pub const JSON_PARSER_DEPTH: u64 = 127;
 /// The dtypes an archive may hold: little-endian numbers a reader without numpy can decode.
 pub const ARCHIVE_DTYPES: [&str; 11] = ["|u1", "|i1", "|b1", "<u2", "<i2", "<u4", "<i4", "<u8", "<i8", "<f4", "<f8"];
-/// Below this many bytes a member's ratio is not checked (a tiny member compresses however it likes).
-const RATIO_FLOOR: u64 = 1 << 20;
 
 impl Limit {
     /// The limit in force: $NAME if it is a positive integer, else the default.
@@ -332,7 +321,7 @@ mod tests {
         }
         let deep = format!("{}{}", "[".repeat(300), "]".repeat(300));
         let e = parse_meta(deep.as_bytes()).unwrap_err();
-        assert!(e.contains("JSON nesting depth 300 exceeds the limit of 256 levels (set $PLOC_MAX_NESTING_DEPTH"), "{e}");
+        assert!(e.contains("JSON nesting depth 300 exceeds the limit of 127 levels (set $PLOC_MAX_NESTING_DEPTH"), "{e}");
         assert!(parse_meta(b"{\"a\": ").unwrap_err().starts_with("meta.json: not valid JSON"));
     }
 }

@@ -13,18 +13,13 @@ use std::fmt;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
-use serde_json::Value;
+use serde_json::{Map, Value};
 
 use crate::npy::RawArray;
 
-pub const FORMAT: &str = "ploc-trace";
-pub const VERSION: i64 = 1;
-pub const ITERATION_FIELDS: [&str; 5] = ["clusters", "nn", "distance", "new_node", "next_position"];
-pub const COLLAPSE_FIELDS: [&str; 8] =
-    ["primitives", "area", "cost_leaf", "cost_interior", "cost", "collapsible", "state", "new_id"];
-pub const STATE_INVALID: u8 = 0;
-pub const STATE_INTERIOR: u8 = 1;
-pub const STATE_LEAF: u8 = 2;
+// The trace format's name, version, array names and collapse states, and the Config: the spec's
+// tables (reference/spec/schema/), generated into schema.rs by `make schemas`.
+pub use crate::schema::{Config, COLLAPSE_FIELDS, FORMAT, GROW_WARMUP, ITERATION_FIELDS, STATE_INTERIOR, STATE_INVALID, STATE_LEAF, VERSION};
 
 /// Why a trace could not be opened: always names the file.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -41,30 +36,8 @@ impl fmt::Display for TraceError {
 
 impl std::error::Error for TraceError {}
 
-/// The build parameters recorded in meta.json, with reference/spec/config.py's field names and
-/// values ("robust"/"paper", "1"/"adaptive"/"K", "fixed"/"grow", "all"/"nonflat").
-#[derive(Clone, Debug, PartialEq)]
-pub struct Config {
-    pub radius: usize,
-    pub ties: String,
-    pub leaves: String,
-    pub morton_bits: u32,
-    pub c_t: f64,
-    pub c_i: f64,
-    /// "fixed": every iteration searches with `radius`; "grow": radius 1 for the first
-    /// GROW_WARMUP iterations, then one more per iteration up to `radius`.
-    pub radius_schedule: String,
-    /// Extended Morton codes (box sizes interleaved into the code).
-    pub morton_extended: bool,
-    /// "all", or "nonflat": axes whose centroids do not spread get no code bits.
-    pub morton_axes: String,
-}
-
-/// reference/spec/config.py GROW_WARMUP.
-pub const GROW_WARMUP: usize = 3;
-
 impl Config {
-    /// The search radius of iteration k, as reference/config.py `Config.radius_at`.
+    /// The search radius of iteration k, as reference/spec/config.py `Config.radius_at`.
     pub fn radius_at(&self, k: usize) -> usize {
         if self.radius_schedule == "grow" {
             self.radius.min((k as i64 - GROW_WARMUP as i64 + 2).max(1) as usize)
@@ -74,7 +47,7 @@ impl Config {
     }
 }
 
-/// Per binary node, the subtree collapse (reference/collapse.py); only when leaves != "1".
+/// Per binary node, the subtree collapse (reference/spec/collapse.py); only when leaves != "1".
 #[derive(Clone, Debug, PartialEq)]
 pub struct Collapse {
     pub primitives: Vec<i32>,
@@ -87,7 +60,7 @@ pub struct Collapse {
     pub new_id: Vec<i32>,
 }
 
-/// The final canonical BVH (reference/bvh.py).
+/// The final canonical BVH (reference/spec/bvh.py).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bvh {
     pub lo: Vec<[f32; 3]>,
@@ -207,7 +180,9 @@ impl Trace {
     /// Parse a trace from any seekable reader (a file is read member by member, not whole).
     pub fn from_reader<R: std::io::Read + std::io::Seek>(path: &Path, r: R) -> Result<Trace, TraceError> {
         let fail = |message: String| TraceError { path: path.to_path_buf(), message };
-        let archive = crate::archive::read(r, FORMAT, VERSION).map_err(fail)?;
+        let mut archive = crate::archive::read(r, FORMAT, VERSION).map_err(fail)?;
+        // Another implementation's trace may hold only some arrays: derive or mark the rest (foreign.rs).
+        crate::foreign::fill_absent(&mut archive.meta, &mut archive.arrays).map_err(fail)?;
         Arrays { arrays: archive.arrays, path }.into_trace(archive.meta).map_err(fail)
     }
 }
@@ -236,6 +211,12 @@ struct Arrays<'p> {
 impl Arrays<'_> {
     fn take(&mut self, name: &str, shape: &[Option<usize>]) -> Result<RawArray, String> {
         let a = self.arrays.remove(name).ok_or_else(|| format!("array {name} is missing"))?;
+        // The dtype the spec's table declares (schema.rs ARRAYS), before any conversion reads it.
+        if let Some(spec) = crate::schema::array(name) {
+            if a.descr != spec.dtype {
+                return Err(format!("array {name}: dtype is {}, expected {}", a.descr, spec.dtype));
+            }
+        }
         let fits = a.shape.len() == shape.len() && a.shape.iter().zip(shape).all(|(&d, &want)| want.is_none_or(|w| w == d));
         if !fits {
             let want: Vec<String> = shape.iter().map(|d| d.map_or("*".into(), |d| d.to_string())).collect();
@@ -410,46 +391,75 @@ fn in_range(name: &str, values: &[i32], lo: i64, hi: i64) -> Result<(), String> 
     }
 }
 
-/// The Config of meta.json, each field with reference/spec/config.py's name, type and values.
-/// Fields added after version 1 was first written (radius_schedule, morton_extended,
-/// morton_axes) default to the value that kept every older tree unchanged.
+/// The Config of meta.json (schema.rs parse_config), refused as reference/spec/trace.py refuses it.
 fn parse_config(v: &Value) -> Result<Config, String> {
-    if !v.is_object() {
-        return Err(format!("meta.json: config is {}, not an object", python_repr(v)));
+    let fields = v.as_object().ok_or_else(|| format!("meta.json: config is {}, not an object", python_repr(v)))?;
+    crate::schema::parse_config(fields).map_err(|e| format!("meta.json config: {e}"))
+}
+
+// The readers of one Config field by its kind (reference/spec/schema/config.py), for schema.rs:
+// a missing field takes its default; a bad value is refused with the table's message, "{value}"
+// written as Python's repr writes the value json.load gives it.
+fn refusal(message: &str, value: &Value) -> String {
+    message.replace("{value}", &python_repr(value))
+}
+
+pub fn config_int(v: &Map<String, Value>, key: &str, default: u64, min: u64, max: u64, message: &str) -> Result<u64, String> {
+    match v.get(key) {
+        None => Ok(default),
+        Some(x) => x.as_u64().filter(|n| (min..=max).contains(n)).ok_or_else(|| refusal(message, x)),
     }
-    let bad = |key: &str, want: &str| format!("meta.json: config.{key} is {}, expected {want}", v.get(key).map_or("missing".into(), python_repr));
-    let int = |key: &str| v.get(key).and_then(Value::as_u64).ok_or_else(|| bad(key, "a positive integer"));
-    let positive = |key: &str| v.get(key).and_then(Value::as_f64).filter(|x| x.is_finite() && *x > 0.0).ok_or_else(|| bad(key, "a positive number"));
-    let choice = |key: &str, values: &[&str], default: Option<&str>| match (v.get(key), default) {
-        (None, Some(d)) => Ok(d.to_string()),
-        (Some(Value::String(s)), _) if values.contains(&s.as_str()) => Ok(s.clone()),
-        _ => Err(bad(key, &format!("one of {}", values.join(", ")))),
+}
+
+pub fn config_choice(v: &Map<String, Value>, key: &str, default: u64, choices: &[u64], message: &str) -> Result<u64, String> {
+    match v.get(key) {
+        None => Ok(default),
+        Some(x) => x.as_u64().filter(|n| choices.contains(n)).ok_or_else(|| refusal(message, x)),
+    }
+}
+
+/// Positive and finite as every execution holds it: in float32 (f64 -> f32 rounds to nearest).
+pub fn config_float32(v: &Map<String, Value>, key: &str, default: f64, message: &str) -> Result<f64, String> {
+    match v.get(key) {
+        None => Ok(default),
+        Some(x) => x
+            .as_f64()
+            .filter(|f| *f > 0.0 && f.is_finite() && (*f as f32) > 0.0 && (*f as f32).is_finite())
+            .ok_or_else(|| refusal(message, x)),
+    }
+}
+
+pub fn config_bool(v: &Map<String, Value>, key: &str, default: bool, message: &str) -> Result<bool, String> {
+    match v.get(key) {
+        None => Ok(default),
+        Some(x) => x.as_bool().ok_or_else(|| refusal(message, x)),
+    }
+}
+
+pub fn config_enum(v: &Map<String, Value>, key: &str, default: &str, choices: &[&str], message: &str) -> Result<String, String> {
+    match v.get(key) {
+        None => Ok(default.to_string()),
+        Some(Value::String(s)) if choices.contains(&s.as_str()) => Ok(s.clone()),
+        Some(x) => Err(refusal(message, x)),
+    }
+}
+
+/// config.normalise_leaves: str(value).strip().lower() is "adaptive" or decimal digits in [min, max];
+/// the canonical spelling ("adaptive" or the size without leading zeros) is kept.
+pub fn config_leaves(v: &Map<String, Value>, key: &str, default: &str, min: u64, max: u64, message: &str) -> Result<String, String> {
+    let Some(x) = v.get(key) else { return Ok(default.to_string()) };
+    let text = match x {
+        Value::String(s) => s.trim().to_lowercase(),
+        Value::Number(n) if n.is_u64() || n.is_i64() => n.to_string(),
+        _ => return Err(refusal(message, x)),
     };
-    let radius = int("radius").and_then(|r| usize::try_from(r).ok().filter(|&r| r >= 1).ok_or_else(|| bad("radius", "a positive integer")))?;
-    let leaves = match v.get("leaves") {
-        Some(Value::String(s)) if s == "adaptive" || s.parse::<u32>().is_ok_and(|k| k >= 1) => s.clone(),
-        _ => return Err(bad("leaves", "\"adaptive\" or a leaf size \"1\", \"2\", ...")),
-    };
-    let morton_bits = match int("morton_bits") {
-        Ok(b @ (30 | 63)) => b as u32,
-        _ => return Err(bad("morton_bits", "30 or 63")),
-    };
-    let morton_extended = match v.get("morton_extended") {
-        None => false,
-        Some(Value::Bool(b)) => *b,
-        Some(_) => return Err(bad("morton_extended", "true or false")),
-    };
-    Ok(Config {
-        radius,
-        ties: choice("ties", &["robust", "paper"], None)?,
-        leaves,
-        morton_bits,
-        c_t: positive("c_t")?,
-        c_i: positive("c_i")?,
-        radius_schedule: choice("radius_schedule", &["fixed", "grow"], Some("fixed"))?,
-        morton_extended,
-        morton_axes: choice("morton_axes", &["all", "nonflat"], Some("all"))?,
-    })
+    if text == "adaptive" {
+        return Ok(text);
+    }
+    match text.parse::<u64>() {
+        Ok(size) if text.bytes().all(|b| b.is_ascii_digit()) && (min..=max).contains(&size) => Ok(size.to_string()),
+        _ => Err(refusal(message, x)),
+    }
 }
 
 /// Child links that form one tree rooted at node 0, as reference/spec/trace.py check_tree_links

@@ -220,13 +220,20 @@ fn hostile_archives_are_refused_within_bounded_memory() {
         ("a list", "[1, 2]".to_string(), "meta.json is a list, not an object"),
         ("null", "null".to_string(), "meta.json is a null, not an object"),
         ("a string", "\"ploc-trace\"".to_string(), "meta.json is a string, not an object"),
-        ("300 deep", format!("{}{}", "[".repeat(300), "]".repeat(300)), "meta.json: JSON nesting depth 300 exceeds the limit of 256 levels (set $PLOC_MAX_NESTING_DEPTH"),
-        ("200 deep", format!("{{\"a\": {}{}}}", "[".repeat(199), "]".repeat(199)), "meta.json: JSON nesting depth 200 exceeds the 127 levels"),
+        ("300 deep", format!("{}{}", "[".repeat(300), "]".repeat(300)), "meta.json: JSON nesting depth 300 exceeds the limit of 127 levels (set $PLOC_MAX_NESTING_DEPTH"),
+        ("128 deep", format!("{{\"a\": {}{}}}", "[".repeat(127), "]".repeat(127)), "meta.json: JSON nesting depth 128 exceeds the limit of 127 levels (set $PLOC_MAX_NESTING_DEPTH"),
         ("not JSON", "{\"format\": ".to_string(), "meta.json: not valid JSON"),
     ] {
         let bytes = edited(|p| p.iter_mut().find(|m| m.0 == "meta.json").unwrap().1 = Body::Bytes(text.into_bytes()));
         expect(&format!("meta.json {what}"), &bytes, message);
     }
+    // Raised past what serde_json reads, the limit gives way to the parser's own cap, by name.
+    unsafe { std::env::set_var("PLOC_MAX_NESTING_DEPTH", "256") };
+    let deep = edited(|p| {
+        p.iter_mut().find(|m| m.0 == "meta.json").unwrap().1 = Body::Bytes(format!("{{\"a\": {}{}}}", "[".repeat(199), "]".repeat(199)).into_bytes())
+    });
+    expect("meta.json 200 deep, limit raised", &deep, "meta.json: JSON nesting depth 200 exceeds the 127 levels");
+    unsafe { std::env::remove_var("PLOC_MAX_NESTING_DEPTH") };
 
     // Members meta.json does not declare, and declared members that are missing.
     let extra = edited(|p| p.push(("extra.npy".into(), Body::Bytes(npy_header("<i4", "(0,)", 0)), Stored)));

@@ -1,11 +1,12 @@
 // Build parameters of one PLOC build and the backend's tuning policy.
 //
 // `Config` holds what decides the tree: every execution given the same Config returns the same
-// tree, bit for bit. It is ploc.reference.spec.config.Config field for field, with Python's
-// names and enum spellings (to_string/parse below), so the Python wrapper converts one into the
-// other by walking the dataclass's fields (gpu/cuda/native.py). `Policy` holds what only decides
-// the speed (tile and block sizes); no value of it may change a single bit of the result, and
-// the tests run the native backend with several.
+// tree, bit for bit. Its fields, defaults, enum spellings and the words that refuse a bad value are
+// generated from the spec's table (config_schema.h, written by `make schemas` from
+// reference/spec/schema/config.py), so the Python wrapper converts one into the other field by
+// field (gpu/cuda/native.py) and module.cpp binds every field from the same list. `Policy` holds
+// what only decides the speed (tile and block sizes); no value of it may change a single bit of
+// the result, and the tests run the native backend with several.
 #pragma once
 
 #include <cmath>
@@ -14,28 +15,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "config_schema.h"
 #include "system.h"
 
 PLOC_NAMESPACE_BEGIN
-
-enum class Ties : int32_t {
-  robust = 0,  // equal distances: nearer offset first, then even i prefers i+1, odd i prefers i-1
-  paper = 1,   // equal distances: the lowest slot index wins (the original code)
-};
-
-enum class RadiusSchedule : int32_t {
-  fixed = 0,  // every iteration searches with `radius`
-  grow = 1,   // radius 1 for iterations 0 .. kGrowWarmup-1, then one more per iteration up to `radius`
-};
-
-enum class MortonAxes : int32_t {
-  all = 0,      // every axis gets morton_bits / 3 bits
-  nonflat = 1,  // axes whose centroids do not spread are left out of the codes (morton.h)
-};
-
-// ploc.reference.spec.config.GROW_WARMUP: the iterations "grow" searches with radius 1
-// (tests/test_native.py holds the two equal).
-constexpr int32_t kGrowWarmup = 3;
 
 // The most primitives a build accepts. Node ids are int32 and a binary tree over N primitives
 // has 2N - 1 nodes, so N <= 2^30 - 1 keeps every id, and every scan total packed into 32 bits
@@ -44,20 +27,12 @@ constexpr int32_t kGrowWarmup = 3;
 constexpr size_t kMaxPrimitives = (size_t(1) << 30) - 1;
 
 struct Config {
-  int32_t radius = 14;  // search radius r: cluster i looks at clusters i-r .. i+r
-  Ties ties = Ties::robust;
-  // Config.leaves: 1 the binary tree, no collapsing; k >= 2 collapse every subtree of at most k
-  // primitives; kAdaptive ("adaptive") collapse bottom-up by SAH (c_I·SA·n < c_T·SA + C(L) + C(R)).
-  int32_t leaves = 1;
-  int32_t morton_bits = 30;  // 30 (10 bits per axis) or 63 (21 bits per axis)
-  float c_t = 3.0f;          // SAH cost of a traversal step (float32, as the reference rounds it)
-  float c_i = 2.0f;          // SAH cost of a primitive intersection
-  RadiusSchedule radius_schedule = RadiusSchedule::fixed;
-  // Extended Morton codes (Vinkler et al. 2017): the box size's bits among the spatial ones (morton.h).
-  bool morton_extended = false;
-  MortonAxes morton_axes = MortonAxes::all;
+  // radius, ties, leaves (1 the binary tree; k >= 2 collapse every subtree of at most k
+  // primitives; kAdaptive collapse bottom-up by SAH), morton_bits, c_t, c_i (float32, as the
+  // reference rounds them), radius_schedule, morton_extended, morton_axes: config_schema.h.
+  PLOC_CONFIG_MEMBERS
 
-  static constexpr int32_t kAdaptive = 0;
+  static constexpr int32_t kAdaptive = kLeavesAdaptive;
   bool collapses() const { return leaves != 1; }
   // Config.radius_at: the search radius of iteration t (0-based).
   int32_t radius_at(int32_t t) const {
@@ -67,71 +42,8 @@ struct Config {
   }
 };
 
-// Python's spellings of the enum values (config.TIE_RULES, RADIUS_SCHEDULES, MORTON_AXES).
-inline const char* to_string(Ties v) { return v == Ties::paper ? "paper" : "robust"; }
-inline const char* to_string(RadiusSchedule v) { return v == RadiusSchedule::grow ? "grow" : "fixed"; }
-inline const char* to_string(MortonAxes v) { return v == MortonAxes::nonflat ? "nonflat" : "all"; }
-// Config.leaves as Python writes it: "adaptive" or the maximum leaf size.
-inline std::string leaves_to_string(int32_t leaves) {
-  return leaves == Config::kAdaptive ? "adaptive" : std::to_string(leaves);
-}
-
-// The inverse of to_string; std::invalid_argument with config.py's wording for anything else.
-template <class Enum>
-Enum parse(const std::string& text);
-template <>
-inline Ties parse<Ties>(const std::string& text) {
-  if (text == "robust") return Ties::robust;
-  if (text == "paper") return Ties::paper;
-  throw std::invalid_argument("ties must be one of robust, paper, got '" + text + "'");
-}
-template <>
-inline RadiusSchedule parse<RadiusSchedule>(const std::string& text) {
-  if (text == "fixed") return RadiusSchedule::fixed;
-  if (text == "grow") return RadiusSchedule::grow;
-  throw std::invalid_argument("radius_schedule must be one of fixed, grow, got '" + text + "'");
-}
-template <>
-inline MortonAxes parse<MortonAxes>(const std::string& text) {
-  if (text == "all") return MortonAxes::all;
-  if (text == "nonflat") return MortonAxes::nonflat;
-  throw std::invalid_argument("morton_axes must be one of all, nonflat, got '" + text + "'");
-}
-// config.normalise_leaves: "adaptive" or an integer >= 1.
-inline int32_t parse_leaves(const std::string& text) {
-  if (text == "adaptive") return Config::kAdaptive;
-  size_t used = 0;
-  long value = 0;
-  try {
-    value = std::stol(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || value < 1 || value > INT32_MAX)
-    throw std::invalid_argument("leaves must be 1, 'adaptive' or a maximum leaf size >= 1, got '" + text + "'");
-  return static_cast<int32_t>(value);
-}
-
-// Rejects a Config the reference would reject, with the reference's wording (config.py).
-inline void check(const Config& c) {
-  if (c.radius < 1)
-    throw std::invalid_argument("radius must be an integer >= 1, got " + std::to_string(c.radius));
-  if (c.ties != Ties::robust && c.ties != Ties::paper)
-    throw std::invalid_argument("ties must be one of robust, paper");
-  if (c.leaves < 0)
-    throw std::invalid_argument("leaves must be 1, 'adaptive' or a maximum leaf size >= 1, got " +
-                                std::to_string(c.leaves));
-  if (c.morton_bits != 30 && c.morton_bits != 63)
-    throw std::invalid_argument("morton_bits must be 30 or 63, got " + std::to_string(c.morton_bits));
-  if (!(c.c_t > 0.0f && c.c_t < INFINITY)) throw std::invalid_argument("c_t must be a positive finite number");
-  if (!(c.c_i > 0.0f && c.c_i < INFINITY)) throw std::invalid_argument("c_i must be a positive finite number");
-  if (c.radius_schedule != RadiusSchedule::fixed && c.radius_schedule != RadiusSchedule::grow)
-    throw std::invalid_argument("radius_schedule must be one of fixed, grow");
-  if (c.morton_axes != MortonAxes::all && c.morton_axes != MortonAxes::nonflat)
-    throw std::invalid_argument("morton_axes must be one of all, nonflat");
-  if (c.morton_axes == MortonAxes::nonflat && c.morton_extended)
-    throw std::invalid_argument("morton_axes='nonflat' does not combine with morton_extended");
-}
+// Rejects a Config the reference would reject, with the reference's words (config_schema.h).
+inline void check(const Config& c) { check_fields(c); }
 
 // Tuning knobs. Each costs or buys speed only.
 struct Policy {
