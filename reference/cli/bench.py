@@ -81,6 +81,7 @@ def run_bench(args) -> int:
     if args.from_json:
         doc = read_bench_json(args.from_json)
         info, rows, unavailable, json_path = doc["machine"], doc["results"], doc["unavailable"], Path(args.from_json)
+        check_renders(args.from_json, rows, info, report)
     else:
         scenes = [load_scene(s) for s in (args.scenes or default_scenes(args.quick))]
         settings = engine.Settings(repeats=repeats, rays="quick" if args.quick else "bench",
@@ -91,7 +92,13 @@ def run_bench(args) -> int:
         rows = _run_with_progress(engine, scenes, method_list, settings, Console(stderr=True))
         unavailable = methods.unavailable_executions()
         json_path = report.write_json(out / "bench.json", info, settings.to_json(), rows, unavailable)
-    pictures = [] if args.no_plots else plots.write_plots(rows, info, out)
+    try:
+        pictures = [] if args.no_plots else plots.write_plots(rows, info, out)
+    except RENDER_ERRORS as e:
+        if not args.from_json:
+            raise
+        raise ConfigError(f"{args.from_json}: the results cannot be plotted ({type(e).__name__}: {e}); "
+                          f"--no-plots skips the plots") from None
     if args.markdown:
         from ploc.reference.io.files import atomic_path
         with atomic_path(args.markdown) as tmp:
@@ -149,6 +156,36 @@ def read_bench_json(path) -> dict:
             if key in row and not isinstance(row[key], dict):
                 fail(f"results[{i}] '{key}' is not an object")
     return doc
+
+
+# What a table, the Markdown or a plot raises on a row with a missing or wrongly typed field.
+RENDER_ERRORS = (KeyError, TypeError, ValueError, AttributeError, IndexError, ZeroDivisionError, OverflowError)
+
+
+def check_renders(path, rows: list, info: dict, report) -> None:
+    """Render a foreign bench.json in memory first (tables, Markdown, failures), so a
+    row that passes the field checks but cannot be shown is one error naming the row, before any
+    file is written. A row is blamed by rendering it alone; else the machine description is."""
+    from ploc.reference.spec.errors import TraceError
+
+    def renders(chosen: list) -> str | None:
+        try:
+            report.tables(chosen, info)
+            report.markdown(chosen, info)
+            report.failures(chosen)
+        except RENDER_ERRORS as e:
+            return f"{type(e).__name__}: {e}"
+        return None
+
+    problem = renders(rows)
+    if problem is None:
+        return
+    for i, row in enumerate(rows):
+        alone = renders([row])
+        if alone is not None:
+            raise TraceError(f"{path}: results[{i}] cannot be shown ({alone}): a field is missing or of the "
+                             f"wrong type")
+    raise TraceError(f"{path}: the results cannot be shown ({problem}): 'machine' or a row is incomplete")
 
 
 def _run_with_progress(engine, scenes, method_list, settings, console):

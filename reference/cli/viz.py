@@ -76,12 +76,44 @@ def _options(args) -> dict:
             "heights": args.heights}
 
 
+def _load_finite(path):
+    """The trace, its boxes, distances and Morton frame checked finite: the pictures divide by their
+    extents, and a damaged file must be named, not drawn as nothing or fail inside matplotlib."""
+    import numpy as np
+
+    trace = load_trace(path)
+    for name, array in sorted(trace.arrays.items()):
+        if array.dtype.kind == "f" and not np.isfinite(array).all():
+            where = np.unravel_index(int(np.argmax(~np.isfinite(array).reshape(-1))), array.shape)
+            raise PlocError(f"{path}: {name}{list(map(int, where))} is {array[where]}: a trace's boxes, distances and "
+                            f"Morton frame are finite (the file is damaged)")
+    return trace
+
+
+def _check_slots(trace, args, step) -> None:
+    """--cluster and --primitive name a slot or a primitive that exists, at the step shown."""
+    from ploc.viz.steps import iteration_shown, parse, steps
+    from ploc.viz.tracedata import data
+
+    n = trace.primitives
+    for option, value in (("--primitive", args.primitive), ("--cluster", args.cluster)):
+        if value is not None and not 0 <= value < n:
+            raise PlocError(f"{option} {value} is out of range: {args.trace} has {n} primitives (0 .. {n - 1})")
+    if args.cluster is None:
+        return
+    shown = steps(trace)[step] if isinstance(step, int) else parse(step)
+    k = iteration_shown(trace, shown)
+    if k is not None and args.cluster >= (count := len(data(trace).clusters(k))):
+        raise PlocError(f"--cluster {args.cluster} is out of range at step {args.step}: iteration {k} has "
+                        f"{count} clusters (0 .. {count - 1})")
+
+
 def run_view(args) -> int:
     from ploc.viz import views as viewlib
     from ploc.viz.stepper import INTERACTIVE_VIEWS, Stepper
 
     check_outputs((args.save, "--save"), inputs=[args.trace])
-    trace = load_trace(args.trace)
+    trace = _load_finite(args.trace)
     views = viewlib.parse_views(args.views) if args.views else INTERACTIVE_VIEWS
     step = int(args.step) if args.step.isdigit() else args.step
     if isinstance(step, int):
@@ -90,6 +122,7 @@ def run_view(args) -> int:
         count = len(trace_steps(trace))
         if step >= count:
             raise PlocError(f"--step {step} is out of range: {args.trace} has steps 0 .. {count - 1}")
+    _check_slots(trace, args, step)
     if args.save:
         stepper = Stepper(trace, views=views, controls=False, step=step, **_options(args))
         from ploc.reference.io.files import atomic_path
@@ -121,7 +154,7 @@ def run_animate(args) -> int:
     check_outputs((args.output, "--output"), inputs=[args.trace])
     if not DPI_RANGE[0] <= args.dpi <= DPI_RANGE[1]:  # memory grows as dpi^2: bounded before any figure
         raise PlocError(f"--dpi must be in {DPI_RANGE[0]} .. {DPI_RANGE[1]}, got {args.dpi}")
-    trace = load_trace(args.trace)
+    trace = _load_finite(args.trace)
     views = viewlib.parse_views(args.views) if args.views else viewlib.DEFAULT_VIEWS
     report = animate(trace, args.output, views=views, fps=args.fps, max_frames=args.max_frames, dpi=args.dpi,
                      detail=args.detail, **_options(args))
@@ -137,7 +170,7 @@ def run_render(args) -> int:
     from ploc.viz import pyvista3d
 
     check_outputs((args.output, "--output"), inputs=[args.trace])
-    trace = load_trace(args.trace)
+    trace = _load_finite(args.trace)
     # Checked here, before pyvista starts a render window (seconds), as the 3D module checks them too.
     if args.iteration is not None and not 0 <= args.iteration < max(trace.iterations, 1):
         raise PlocError(f"iteration {args.iteration} is out of range: the trace has {trace.iterations} "

@@ -96,6 +96,9 @@ def deformed(primitives: np.ndarray, kind: str, frames: int, name: str = "scene"
     if frames < 1:
         raise SceneError(f"an animation needs at least one frame, got {frames}")
     base = np.asarray(primitives, np.float64)
+    boxes = base.shape[1] == 2
+    if boxes:  # a box moves as its 8 corners do, then bounds them: lo and hi moved alone may cross
+        base = np.stack([np.stack([base[:, (i >> a) & 1, a] for a in range(3)], axis=-1) for i in range(8)], axis=1)
     flat = base.reshape(-1, 3)
     lo, hi = flat.min(axis=0), flat.max(axis=0)
     centre, extent = (lo + hi) / 2, float(np.max(hi - lo)) or 1.0
@@ -115,6 +118,8 @@ def deformed(primitives: np.ndarray, kind: str, frames: int, name: str = "scene"
         else:
             middle = p.mean(axis=1, keepdims=True) - centre
             p += 0.5 * t * middle / (np.linalg.norm(middle, axis=-1, keepdims=True) + 1e-12) * extent
+        if boxes:
+            p = np.stack([p.min(axis=1), p.max(axis=1)], axis=1)
         return p.astype(np.float32)
 
     return Animation(f"{name} ({kind}, {frames} frames)", frames, make)
