@@ -14,9 +14,11 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -167,6 +169,89 @@ def test_no_page_shows_an_exercises_answer_before_the_exercise(lesson):
             assert folded or what not in answers, f"{earlier.page.name} shows {what}, lesson {lesson.number}'s exercise"
     template = lesson.template.read_text()
     assert '"""' in template and "ploc lesson check" in template
+
+
+IMPORT = re.compile(r"^\s*(?:from\s+(ploc\.[\w.]+)\s+import\s+([\w, ()]+)|import\s+(ploc\.[\w.]+))", re.MULTILINE)
+
+
+def imported_sources(path) -> dict[str, str]:
+    """{module: source} of every PLOC Lab module a file imports by name (what a learner would open next)."""
+    import importlib.util
+
+    found = {}
+    for m in IMPORT.finditer(path.read_text()):
+        names = [m[3]] if m[3] else [m[1]] + [f"{m[1]}.{x.strip()}" for x in m[2].strip("()").split(",")]
+        for name in names:
+            try:
+                spec = importlib.util.find_spec(name)
+            except (ImportError, ValueError):
+                continue
+            if spec is not None and spec.origin and spec.origin.endswith(".py"):
+                found[name] = Path(spec.origin).read_text()
+    return found
+
+
+@functools.lru_cache(maxsize=None)
+def docs_hooks():
+    """docs/tools/hooks.py, whose `ploc:source` directive cuts a symbol's source for a page."""
+    return lessons.load_module(LESSONS_ROOT.parent / "docs" / "tools" / "hooks.py", "docs_hooks_for_lessons")
+
+
+def included_text(text: str) -> str:
+    """The code a page includes (`--8<-- "lessons/...:section"` and `ploc:source PATH SYMBOL`, folded
+    or not), as the site shows it."""
+    shown = [docs_hooks().source_directive(path, symbol)
+             for path, symbol in re.findall(r"<!-- ploc:source (\S+) (\S+) -->", text)]
+    for path, section in re.findall(r'--8<-- "(lessons/[^":]+)(?::([\w-]+))?"', text):
+        source = (LESSONS_ROOT.parent / path).read_text()
+        if section:
+            source = source.split(f"--8<-- [start:{section}]", 1)[-1].split(f"--8<-- [end:{section}]", 1)[0]
+        shown.append(source)
+    return "\n".join(shown)
+
+
+@functools.lru_cache(maxsize=None)
+def checker_output(number: int) -> str:
+    """Everything `ploc lesson check N` prints for lesson N's quoted wrong variant and its template."""
+    lesson = lessons.get(number)
+    texts = [check(number, lesson.template, figure=False).report()]
+    if lesson.exercise.quoted_wrong:
+        texts.append(check(number, WRONG / lesson.exercise.quoted_wrong, figure=False).report())
+    return "\n".join(texts)
+
+
+@pytest.mark.parametrize("lesson", [x for x in LESSONS if x.exercise and x.exercise.answers],
+                         ids=lambda x: x.exercise.function)
+def test_no_answer_is_reachable_before_its_exercise(lesson):
+    """An exercise's answer (its code, an equivalent rule, a module defining it) appears nowhere a
+    learner meets before the exercise: earlier pages and the code they include, this page above its
+    exercise, the checker's output on earlier exercises, and the modules the earlier lessons' code
+    and templates (and this lesson's template) import."""
+    ex = lesson.exercise
+    answers = [re.compile(a) for a in ex.answers]
+    page = lesson.page.read_text()
+    places = {f"{lesson.page.relative_to(LESSONS_ROOT)} above its exercise": page[:page.index("## Exercise")]}
+    files = [lesson.template] if lesson.template.suffix == ".py" else []
+    for earlier in LESSONS[:lesson.number - 1]:
+        text = earlier.page.read_text()
+        places[str(earlier.page.relative_to(LESSONS_ROOT))] = text
+        places[f"code included by {earlier.page.relative_to(LESSONS_ROOT)}"] = included_text(text)
+        files.append(earlier.code)
+        if earlier.exercise and earlier.exercise.judge is None:
+            files.append(earlier.template)
+            places[f"the checker's output for lesson {earlier.number}"] = checker_output(earlier.number)
+    places[f"code included by {lesson.page.name} above its exercise"] = included_text(page[:page.index("## Exercise")])
+    defines = re.compile(rf"^(?:def|class)\s+{re.escape(ex.function)}\b|^{re.escape(ex.function)}\s*=", re.MULTILINE)
+    for file in files:
+        for module, source in imported_sources(file).items():
+            where = f"{module} (imported by {file.relative_to(LESSONS_ROOT.parent)})"
+            assert not defines.search(source), f"{where} defines {ex.function}, lesson {lesson.number}'s answer"
+            places[where] = source
+    for where, text in places.items():
+        for answer in answers:
+            hit = answer.search(text)
+            assert hit is None, (f"lesson {lesson.number}'s answer ({answer.pattern!r}) is reachable before its "
+                                 f"exercise, in {where}: ...{text[max(0, hit.start() - 80):hit.end() + 80]}...")
 
 
 def test_lesson_2_states_the_rule_its_exercise_needs():

@@ -54,6 +54,17 @@ def interesting_nodes(trace) -> tuple[int, int]:
     return int(leaf[np.argmax(c["primitives"][leaf])]), int(inner[np.argmin(np.abs(ratio - 1))])
 
 
+def dearer_leaves(spec: str = "builtin:teaching", leaves: str = "4") -> tuple[int, int]:
+    """Under a fixed policy: (interior nodes marked collapsible, those of them whose leaf is dearer
+    than keeping them). C(v) in the trace is the cost of the option chosen, not the cheaper one."""
+    c = build(load_scene(spec), Config(leaves=leaves), impl="vectorized", record=True).trace.collapse()
+    interior = c["primitives"] > 1
+    marked = interior & (c["collapsible"] > 0)
+    dearer = marked & (c["cost_leaf"] > c["cost_interior"])
+    assert np.array_equal(c["cost"][marked], c["cost_leaf"][marked])  # the chosen option's cost
+    return int(marked.sum()), int(dearer.sum())
+
+
 def main() -> None:
     print(f"{SCENE}: leaf policies (c_T = 3, c_I = 2)")
     print(f"  {'leaves':>8s} {'nodes':>6s} {'leaves':>7s} {'mean size':>9s} {'largest':>8s} {'SAH cost':>9s}")
@@ -66,6 +77,9 @@ def main() -> None:
           f"{counts[STATE_LEAF]} become leaves, {counts[STATE_INVALID]} vanish below them")
     for v in interesting_nodes(trace):
         print(explain_node(trace, v))
+    marked, dearer = dearer_leaves()
+    print(f"builtin:teaching, --leaves 4: {marked} interior nodes are collapsible, {dearer} of them although "
+          "their leaf cost is the higher one (C(v) is then the leaf cost)")
 
 
 if __name__ == "__main__":

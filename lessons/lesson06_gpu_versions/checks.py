@@ -117,5 +117,5 @@ EXERCISE = Exercise(
     probe=probe,
     quoted_wrong="lesson06_tie_code_high.py",
     covers=covers,
-    answers=(r"<<\s*32\s*\)?\s*\|", r"bits\s*<<\s*32"),
+    answers=(r"(bits|distance)[^\n]{0,40}<<\s*(np\.uint64\()?32", r"<<\s*32\s*\)?\s*\|\s*tie"),
 )

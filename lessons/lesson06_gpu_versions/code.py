@@ -22,6 +22,14 @@ BLOCK = 64
 
 
 # --8<-- [start:keys]
+def pack(distance: np.ndarray, code: np.ndarray) -> np.ndarray:
+    """(float32 bits << 32) | tie code: for d >= 0 the bits order like the floats."""
+    return (distance.astype(np.float32).view(np.uint32).astype(np.uint64) << np.uint64(32)) | code
+# --8<-- [end:keys]
+
+
+# The tie rule as a code, and its decoding: lesson 7's exercise, so lesson 7's solution shows it.
+# --8<-- [start:tie_codes]
 def tie_codes(i: np.ndarray, j: np.ndarray, ties: str) -> np.ndarray:
     """The tie rule as a number, smaller wins: robust 2|j - i| + (0 on i's preferred side, else 1),
     paper j (the codes of gpu/cuda/include/ploc/block/window.h)."""
@@ -29,11 +37,6 @@ def tie_codes(i: np.ndarray, j: np.ndarray, ties: str) -> np.ndarray:
         return j.astype(np.uint64)
     preferred = (j > i) == (i % 2 == 0)
     return (2 * np.abs(j - i) + np.where(preferred, 0, 1)).astype(np.uint64)
-
-
-def pack(distance: np.ndarray, code: np.ndarray) -> np.ndarray:
-    """(float32 bits << 32) | tie code: for d >= 0 the bits order like the floats."""
-    return (distance.astype(np.float32).view(np.uint32).astype(np.uint64) << np.uint64(32)) | code
 
 
 def unpack(key: np.ndarray, i: np.ndarray, ties: str) -> tuple[np.ndarray, np.ndarray]:
@@ -46,7 +49,7 @@ def unpack(key: np.ndarray, i: np.ndarray, ties: str) -> tuple[np.ndarray, np.nd
         ahead = (i % 2 == 0) == preferred
         j = np.where(ahead, i + offset, i - offset)
     return j, (key >> np.uint64(32)).astype(np.uint32).view(np.float32)
-# --8<-- [end:keys]
+# --8<-- [end:tie_codes]
 
 
 # --8<-- [start:block_search]

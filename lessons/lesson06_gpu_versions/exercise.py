@@ -8,7 +8,6 @@ unsigned integers gives exactly the order of (distance, tie_code):
 
     distance   a numpy float32, never negative, possibly +inf, never NaN
     tie_code   an integer in [0, 2^32): the tie rule as a number, smaller wins
-               (lessons/pipeline.py: tie_code)
 
 Return a Python int in [0, 2^64). Hint: numpy's `.view(np.uint32)` shows a float32's bits.
 
