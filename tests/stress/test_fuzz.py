@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ploc.reference.tools.scenes import SUPPORTED_EXTENSIONS
-from ploc.reference.tools.stress.hostile import EDIT_OPERATIONS, SEEDS, apply_edits, fuzz_outcome, quiet_trimesh
+from ploc.reference.tools.stress.hostile import EDIT_OPERATIONS, SEEDS, apply_edits, fuzz_outcome
 
 SEED_BYTES = {name: make() for name, make in sorted(SEEDS.items())}
 edit = st.tuples(st.sampled_from(EDIT_OPERATIONS), st.floats(0, 1, exclude_max=True), st.binary(min_size=1, max_size=8))
@@ -21,7 +21,7 @@ FUZZ = settings(max_examples=1200, deadline=5000, suppress_health_check=[HealthC
 @FUZZ
 @given(st.sampled_from(sorted(SEED_BYTES)), st.lists(edit, min_size=1, max_size=4))
 def test_mutated_seed_files(name, edits):
-    with tempfile.TemporaryDirectory() as folder, quiet_trimesh():
+    with tempfile.TemporaryDirectory() as folder:
         _, problem = fuzz_outcome(name, apply_edits(SEED_BYTES[name], edits), Path(folder))
     assert problem is None, problem
 
@@ -29,7 +29,7 @@ def test_mutated_seed_files(name, edits):
 @settings(max_examples=600, deadline=5000, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
 @given(st.sampled_from(SUPPORTED_EXTENSIONS), st.binary(max_size=300))
 def test_random_bytes(suffix, data):
-    with tempfile.TemporaryDirectory() as folder, quiet_trimesh():
+    with tempfile.TemporaryDirectory() as folder:
         _, problem = fuzz_outcome(f"random{suffix}", data, Path(folder))
     assert problem is None, problem
 

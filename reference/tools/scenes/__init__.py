@@ -13,13 +13,12 @@ import os
 import re
 from pathlib import Path
 
-import numpy as np
 
 from ploc.reference.io.limits import MAX_PRIMITIVES
 from ploc.reference.spec.errors import SceneError
 from ploc.reference.tools.scenes.builtin import builtin_names, describe_builtins, is_builtin_spec, make_builtin
 from ploc.reference.tools.scenes.files import SUPPORTED_EXTENSIONS, read_scene_file
-from ploc.reference.spec.scene import BOXES, TRIANGLES, Scene, check_primitives
+from ploc.reference.spec.scene import Scene, check_primitives
 
 __all__ = [
     "DEFAULT_SCENE", "SUPPORTED_EXTENSIONS", "Scene", "SceneError", "builtin_names",
