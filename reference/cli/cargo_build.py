@@ -1,7 +1,7 @@
 """Build the egui debugger with cargo, showing a progress bar of the crates compiled.
 
 Cargo prints one JSON message per compiled crate with `--message-format json-render-diagnostics`;
-the bar counts them against the number of packages the binary depends on (from `cargo metadata`,
+the bar counts them against the number of packages the binary depends on (from `cargo tree`,
 normal and build dependencies, this host only). Cargo's own status lines (including "Blocking
 waiting for file lock", when a background build of `make demo` holds the target folder) go to
 the bar's description; the last ones are printed if the build fails.
@@ -26,25 +26,18 @@ def _host() -> str | None:
 
 
 def crate_count(cargo: str, crate: Path) -> int | None:
-    """How many packages the crate's binary compiles (its own included), or None if cargo cannot say."""
-    command = [cargo, "metadata", "--format-version", "1", "--locked", "--offline"]
+    """How many artifacts the binary's build makes (its packages, the crate's own library and binary),
+    from `cargo tree` (normal and build dependencies, this host only), or None if cargo cannot say."""
     host = _host()
-    if host:
-        command += ["--filter-platform", host]
+    if host is None:
+        return None
+    command = [cargo, "tree", "--locked", "--offline", "-e", "normal,build", "--prefix", "none", "--target", host]
     try:
         done = subprocess.run(command, cwd=crate, capture_output=True, text=True, timeout=60)
-        resolve = json.loads(done.stdout)["resolve"]
-    except (OSError, subprocess.SubprocessError, ValueError, KeyError, TypeError):
+    except (OSError, subprocess.SubprocessError):
         return None
-    nodes = {node["id"]: node for node in resolve["nodes"]}
-    seen, todo = set(), [resolve["root"]]
-    while todo:
-        package = todo.pop()
-        if package in seen or package not in nodes:
-            continue
-        seen.add(package)
-        todo += [d["pkg"] for d in nodes[package]["deps"] if any(k.get("kind") != "dev" for k in d["dep_kinds"])]
-    return len(seen) + 1  # the crate itself yields two artifacts: its library and its binary
+    packages = {line.split(" (")[0].strip() for line in done.stdout.splitlines() if line.strip()}
+    return len(packages) + 1 if done.returncode == 0 and packages else None
 
 
 def cargo_build(cargo: str, crate: Path, arguments: list[str], what: str) -> int:
