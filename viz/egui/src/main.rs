@@ -1,6 +1,8 @@
 //! `ploc-debugger TRACE [TRACE_B]`: open a recorded PLOC run (or two, to diff them) in a window.
 //!
-//! Options: `--step STEP` (e.g. `mutual_merges:3`) and `--select NODE` set where it opens; `--check` opens
+//! Options: `--step STEP` (e.g. `mutual_merges:3`) and `--select NODE` set where it opens;
+//! `--violation REPORT.json` (`ploc verify --json`'s report) opens at its first broken rule, the node
+//! selected and a breakpoint set on it (violation.rs); `--check` opens
 //! the trace(s) without a window and prints a summary (and the first divergence of two);
 //! `--first-divergence [--json]` prints only that, as `ploc compare` does; `--bench` steps through
 //! every step in the window, one per frame, and prints the timings as JSON; `--screenshot FILE`
@@ -19,7 +21,7 @@ use ploc_debugger::diff::first_divergence;
 use ploc_debugger::session::{Run, Session};
 use ploc_debugger::steps;
 
-const USAGE: &str = "usage: ploc-debugger TRACE [TRACE_B] [--step STEP] [--select NODE] [--size WxH]
+const USAGE: &str = "usage: ploc-debugger TRACE [TRACE_B] [--step STEP] [--select NODE] [--violation REPORT.json] [--size WxH]
                      [--check | --first-divergence [--json] | --bench | --screenshot FILE.ppm]";
 
 #[derive(Default)]
@@ -27,6 +29,7 @@ struct Args {
     traces: Vec<PathBuf>,
     step: Option<String>,
     select: Option<usize>,
+    violation: Option<PathBuf>,
     size: Option<(f32, f32)>,
     check: bool,
     divergence: bool,
@@ -46,6 +49,7 @@ fn parse_args() -> Result<Args, String> {
                 std::process::exit(0);
             }
             "--step" => args.step = Some(value("--step")?),
+            "--violation" => args.violation = Some(PathBuf::from(value("--violation")?)),
             "--select" => args.select = Some(value("--select")?.parse().map_err(|_| "--select needs a node id".to_string())?),
             "--size" => {
                 let v = value("--size")?;
@@ -89,6 +93,12 @@ fn main() -> ExitCode {
         eprintln!("ploc-debugger: error: {e}");
     }
     let failed = !session.errors.is_empty();
+    if let Some(run) = &session.a {
+        let absent = ploc_debugger::foreign::absent(&run.trace.meta);
+        if !absent.is_empty() {
+            session.status = format!("absent from this trace (shown as 0 / NaN, or derived from nn): {}", absent.join(", "));
+        }
+    }
     if let Some(step) = &args.step {
         if let Err(e) = steps::parse(step).and_then(|s| session.jump_to_step(s)) {
             eprintln!("ploc-debugger: error: --step: {e}");
@@ -97,6 +107,15 @@ fn main() -> ExitCode {
     }
     if args.select.is_some() {
         session.select(args.select);
+    }
+    if let Some(path) = &args.violation {
+        match read_violation(path).and_then(|v| v.map_or(Ok(()), |v| v.apply(session))) {
+            Ok(()) => {}
+            Err(e) => {
+                eprintln!("ploc-debugger: error: --violation {}: {e}", path.display());
+                return ExitCode::from(2);
+            }
+        }
     }
     let title = format!("ploc-debugger — {}", args.traces.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" vs "));
     let (w, h) = args.size.unwrap_or((1440.0, 900.0));
@@ -129,6 +148,12 @@ fn main() -> ExitCode {
     if failed { ExitCode::from(2) } else { ExitCode::SUCCESS }
 }
 
+/// The first broken rule of a `ploc verify --json` report, None when the trace conforms.
+fn read_violation(path: &Path) -> Result<Option<ploc_debugger::violation::Violation>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    ploc_debugger::violation::parse(&text)
+}
+
 /// --check and --first-divergence: open, report, exit (0 fine / identical, 1 diverge, 2 error).
 fn headless(args: &Args) -> ExitCode {
     let mut runs = Vec::new();
@@ -154,6 +179,29 @@ fn headless(args: &Args) -> ExitCode {
                 if t.collapse.is_some() { " (with collapse)" } else { "" },
                 run.load_seconds
             );
+            let absent = ploc_debugger::foreign::absent(&t.meta);
+            if !absent.is_empty() {
+                println!("  absent: {} (placeholders, or derived from nn by the rules of PLOC)", absent.join(", "));
+            }
+        }
+        if let Some(path) = &args.violation {
+            match read_violation(path) {
+                Ok(Some(v)) => {
+                    let mut session = Session::open(&args.traces[0], None);
+                    if let Err(e) = v.apply(&mut session) {
+                        eprintln!("ploc-debugger: error: --violation {}: {e}", path.display());
+                        return ExitCode::from(2);
+                    }
+                    let at = session.current().map(|s| s.to_string()).unwrap_or_default();
+                    let node = session.selection.map_or(String::new(), |n| format!(", node {n} selected, breakpoint set"));
+                    println!("violation {}: opens at {at}{node}", v.rule);
+                }
+                Ok(None) => println!("violation: none (the report says the trace conforms)"),
+                Err(e) => {
+                    eprintln!("ploc-debugger: error: --violation {}: {e}", path.display());
+                    return ExitCode::from(2);
+                }
+            }
         }
     }
     let [a, b] = match runs.as_slice() {
