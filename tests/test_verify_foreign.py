@@ -145,9 +145,18 @@ def test_the_debuggers_reader_opens_the_headers_traces(runs, tmp_path):
         binary = debugger_binary(build=False)
     except PlocError as e:
         pytest.fail(f"{e}: `make test` builds it (viz/egui/build.mk)")
-    original = build(load_scene("builtin:teaching"), Config(leaves="adaptive"), impl="vectorized", record=True).trace
-    save_trace(original, tmp_path / "a.trace")
     for trace in (runs["plain"][0], runs["window"][0]):
         done = subprocess.run([str(binary), str(trace), "--check"], capture_output=True, text=True, timeout=60)
         assert done.returncode == 0, done.stderr
-        assert "ploc_plain.cpp trace" in done.stdout and "absent:" in done.stdout
+        assert "ploc_plain.cpp trace" in done.stdout and "absent: frame/exponent, morton/frame_lo" in done.stdout
+
+
+def test_the_debugger_opens_at_verifys_first_violation(runs, scene_file, tmp_path):
+    trace, (k, slot) = runs["window"]
+    report = tmp_path / "violation.json"
+    report.write_text(ploc_verify(trace, scene_file, "--json").stdout)
+    node = json.loads(report.read_text())["violation"]["node"]
+    done = subprocess.run([str(ROOT / ".venv" / "bin" / "ploc"), "debug", str(trace), "--violation", str(report), "--check",
+                           "--no-build"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert f"violation nn.minimum: opens at iteration {k} · nearest_neighbours, node {node} selected, breakpoint set" in done.stdout

@@ -45,6 +45,9 @@ def register(sub) -> None:
     which.add_argument("--cluster", type=int, metavar="SLOT",
                        help="select the cluster in this slot of the opened step's iteration (iteration 0 without "
                             "--step NAME:K): the \"cluster S\" of ploc compare's first divergence and ploc view")
+    p.add_argument("--violation", metavar="REPORT.json",
+                   help="open at the first broken rule of `ploc verify TRACE --json > REPORT.json`, its node selected, "
+                        "a breakpoint on it")
     p.add_argument("--check", action="store_true",
                    help="no window: open the trace(s), print a summary and, for two, the first divergence")
     p.add_argument("--no-build", action="store_true",
@@ -145,6 +148,8 @@ def run_debug(args) -> int:
         command += ["--step", args.step]
     if node is not None:
         command += ["--select", str(node)]
+    if args.violation:
+        command += ["--violation", str(regular_input(args.violation, TraceError, "violation report"))]
     if args.check:
         command.append("--check")
         return subprocess.run(command).returncode
