@@ -8,8 +8,10 @@ PLOC_NAMESPACE_BEGIN
 std::string unavailable_reason() { return ""; }
 
 void warm_up() {
-  // libgomp creates its thread pool at the first parallel region and keeps it: an empty region
-  // now takes the thread start-up (about a millisecond, more on a loaded machine) out of the first build.
+  // The worker pool (native/pool.h) and libgomp's team (the Thrust calls that remain) start their
+  // threads on first use: starting them now takes the thread start-up (about a millisecond, more
+  // on a loaded machine) out of the first build.
+  (void)detail::WorkerPool::instance();
 #pragma omp parallel
   { (void)omp_get_thread_num(); }
 }

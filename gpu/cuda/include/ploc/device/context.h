@@ -30,6 +30,8 @@
 #include <atomic>
 #include <mutex>
 #include <thrust/system/omp/execution_policy.h>
+
+#include "../native/pool.h"
 #endif
 #include <thrust/for_each.h>
 #include <thrust/iterator/counting_iterator.h>
@@ -274,9 +276,9 @@ class DeviceArray {
 // f(i) for i in [begin, end): the backend's parallel loop, the pass named `what` (errors and the
 // sync-check mode name it). CUDA: one thread per index. Native:
 // on the calling thread when `work` (elements touched; end - begin unless given) is below the
-// policy's threshold, else every OpenMP thread claims chunks of `grain` indices from a shared
-// counter, so a thread the OS runs late finds the work done rather than holding the others up
-// (Thrust's OpenMP for_each splits statically).
+// policy's threshold, else the calling thread and the worker pool claim chunks of `grain` indices
+// from a shared counter and the call returns when every chunk is done, so a thread the OS runs
+// late finds the work done rather than holding the others up (native/pool.h).
 template <class F>
 void for_each_index(Context& ctx, const char* what, int64_t begin, int64_t end, F f, int64_t grain = 1024,
                     int64_t work = -1) {
@@ -288,19 +290,12 @@ void for_each_index(Context& ctx, const char* what, int64_t begin, int64_t end, 
   ctx.launched(what);
 #else
   (void)what;
-  const int threads = omp_get_max_threads();
-  if ((work < 0 ? end - begin : work) < ctx.parallel_threshold || threads == 1) {
+  detail::WorkerPool& pool = detail::WorkerPool::instance();
+  if ((work < 0 ? end - begin : work) < ctx.parallel_threshold || pool.threads() == 1) {
     for (int64_t i = begin; i < end; ++i) f(i);
     return;
   }
-  std::atomic<int64_t> next{begin};
-  thrust::for_each(ctx.exec(), thrust::counting_iterator<int>(0), thrust::counting_iterator<int>(threads),
-                   [&](int) {
-                     for (int64_t i0 = next.fetch_add(grain); i0 < end; i0 = next.fetch_add(grain)) {
-                       const int64_t i1 = i0 + grain < end ? i0 + grain : end;
-                       for (int64_t i = i0; i < i1; ++i) f(i);
-                     }
-                   });
+  pool.run(begin, end, grain, f);
 #endif
 }
 
