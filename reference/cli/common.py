@@ -124,6 +124,14 @@ def check_paper_ties(scene, config) -> None:
         raise ConfigError(f"{scene.name}: --ties paper on {largest} identical primitives takes {largest - 1} "
                           f"iterations (quadratic time and trace); the limit is {limit} (set "
                           f"${MAX_PAPER_TIES.name} to allow more, or use --ties robust)")
+    from ploc.reference.tools.ties import paper_tie_iterations
+
+    found = paper_tie_iterations(scene.boxes, config, limit)  # equal distances: evenly spaced boxes
+    if found is not None:
+        k, chain, iterations = found
+        raise ConfigError(f"{scene.name}: --ties paper: at iteration {k}, equal distances chain {chain} nearest "
+                          f"neighbours, which can take {iterations} iterations (quadratic time and trace); the "
+                          f"limit is {limit} (set ${MAX_PAPER_TIES.name} to allow more, or use --ties robust)")
 
 
 def largest_group_of_identical(boxes) -> int:
