@@ -20,8 +20,9 @@ who needs more knows what to set:
                                chain of equal-distance nearest neighbours can take (one merge per
                                iteration: time and trace size grow as the square of this count)
     PLOC_MAX_SOURCE_BYTES      bytes of a Python source a lesson check reads
+    PLOC_MAX_RATIO             inflated / compressed bytes of one archive member over 1 MiB
 
-The Rust debugger mirrors these names and defaults (viz/egui).
+The Rust debugger's copy (viz/egui/src/schema.rs) is generated from this file by `make schemas`.
 """
 
 from __future__ import annotations
@@ -81,8 +82,9 @@ MAX_META_BYTES = Limit("PLOC_MAX_META_BYTES", 1 << 20, "bytes")
 # A full bench.json is a few megabytes; a glTF's JSON rarely passes tens of megabytes.
 MAX_JSON_BYTES = Limit("PLOC_MAX_JSON_BYTES", 256 << 20, "bytes")
 # Our JSON nests 6 deep; glTF scenes exported from DCC tools nest nodes a few dozen deep. trimesh
-# flattens a node chain in super-quadratic time (3000 nodes: over a minute); 256 took 16 ms.
-MAX_NESTING_DEPTH = Limit("PLOC_MAX_NESTING_DEPTH", 256, "levels")
+# flattens a node chain in super-quadratic time (3000 nodes: over a minute; 256 took 16 ms). 127 is
+# the deepest the debugger's JSON parser (serde_json) reads, so both readers refuse the same files.
+MAX_NESTING_DEPTH = Limit("PLOC_MAX_NESTING_DEPTH", 127, "levels")
 # numpy's own cap on a .npy header is 10000 bytes; real PLY headers are under a kilobyte.
 MAX_HEADER_BYTES = Limit("PLOC_MAX_HEADER_BYTES", 1 << 20, "bytes")
 NPY_MAX_HEADER_BYTES = 10_000  # numpy's read_array_header default; headers this writes are 128
@@ -95,7 +97,13 @@ MAX_FRAMES = Limit("PLOC_MAX_FRAMES", 1_000, "frames")
 MAX_PAPER_TIES = Limit("PLOC_MAX_PAPER_TIES", 4096, "identical primitives")
 # A learner's exercise file is a page or two of Python.
 MAX_SOURCE_BYTES = Limit("PLOC_MAX_SOURCE_BYTES", 1 << 20, "bytes")
+# Deflate never inflates more than about 1032 to 1, so a member claiming more (a forged size) is
+# refused from its directory entry, before the reader sets aside the memory it claims. Members
+# of at most RATIO_FLOOR bytes are not checked: a small member compresses however it likes.
+MAX_RATIO = Limit("PLOC_MAX_RATIO", 1100, "to 1")
+RATIO_FLOOR = 1 << 20
 
-LIMITS = (MAX_PRIMITIVES, MAX_VERTICES, MAX_LINE_BYTES, MAX_ARCHIVE_MEMBERS, MAX_INFLATED_BYTES, MAX_META_BYTES, MAX_JSON_BYTES,
-          MAX_NESTING_DEPTH, MAX_HEADER_BYTES, MAX_FRAMES, MAX_PAPER_TIES, MAX_SOURCE_BYTES)
+LIMITS = (MAX_PRIMITIVES, MAX_VERTICES, MAX_LINE_BYTES, MAX_ARCHIVE_MEMBERS, MAX_INFLATED_BYTES,
+          MAX_META_BYTES, MAX_JSON_BYTES, MAX_NESTING_DEPTH, MAX_HEADER_BYTES, MAX_FRAMES, MAX_PAPER_TIES,
+          MAX_SOURCE_BYTES, MAX_RATIO)
 
