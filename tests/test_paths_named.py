@@ -1,4 +1,4 @@
-"""Every path and module that a comment, docstring or page names exists in this repository.
+"""Every path and module that a comment, a docstring or a page names exists in this repository.
 
 A user's clone is all there is: a comment pointing at a design document outside the tree, at a
 file that moved, or at a module that was renamed sends the reader nowhere. This scans every
@@ -10,8 +10,11 @@ folder, or (in the site's pages and mkdocs.yml) to docs/.
 
 from __future__ import annotations
 
+import ast
+import io
 import re
 import subprocess
+import tokenize
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,24 +36,77 @@ def tracked_files() -> list[Path]:
             if (Path(name).suffix in SCANNED or Path(name).name == "Makefile") and (ROOT / name).is_file()]
 
 
+COMMENT_MARKERS = {".rs": ("//",), ".h": ("//", "/*", "*"), ".cuh": ("//", "/*", "*"), ".inl": ("//", "/*", "*"),
+                   ".cpp": ("//", "/*", "*"), ".cu": ("//", "/*", "*"), ".glsl": ("//", "/*", "*"),
+                   ".comp": ("//", "/*", "*"), ".js": ("//", "/*", "*"), ".css": ("/*", "*"), ".sh": ("#",),
+                   ".mk": ("#",), ".toml": ("#",), ".yml": ("#",), ".yaml": ("#",), "Makefile": ("#",)}
+
+
+def prose_lines(file: Path, text: str) -> list[tuple[int, str]]:
+    """(line number, text) of what a reader reads as prose: every line of a page; the comments and
+    docstrings of code (the strings a program uses are its business, and tests make up paths)."""
+    if file.suffix in (".md", ".txt"):
+        return list(enumerate(text.splitlines(), 1))
+    if file.suffix == ".py":
+        found = []
+        try:
+            for token in tokenize.generate_tokens(io.StringIO(text).readline):
+                if token.type == tokenize.COMMENT:
+                    found.append((token.start[0], token.string))
+            tree = ast.parse(text)
+        except (SyntaxError, tokenize.TokenError):
+            return list(enumerate(text.splitlines(), 1))
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+                doc = ast.get_docstring(node, clean=False)
+                if doc and node.body:
+                    first = node.body[0].lineno
+                    found += [(first + i, line) for i, line in enumerate(doc.splitlines())]
+        return found
+    markers = COMMENT_MARKERS.get(file.suffix) or COMMENT_MARKERS.get(file.name, ())
+    found = []
+    for number, line in enumerate(text.splitlines(), 1):
+        for marker in markers:
+            at = line.find(marker)
+            if at >= 0 and (at == 0 or line[:at].strip() == "" or line[at - 1] == " "):
+                found.append((number, line[at:]))
+                break
+    return found
+
+
+def crate_root(file: Path) -> Path:
+    for folder in file.parents:
+        if (folder / "Cargo.toml").is_file():
+            return folder
+    return file.parent
+
+
 def path_exists(named: str, source: Path) -> bool:
     if not named.endswith("/") and "." not in named.rpartition("/")[2]:
         return True  # "tests/ray" in a table header, "docs/benchmarks-*": not a file's name
+    if named.endswith(".html"):
+        return True  # a page of the built site
     named = named.rstrip("./")
     if any(part in named for part in ("NAME", "XX", "NN")):
         return True  # a pattern or a template, not a path
     if any(named.startswith(o) or f"/{o}" in named for o in OUTPUTS):
         return True
+    page = re.fullmatch(r"(?:docs/)?lessons/(\d\d_\w+)\.md", named)
+    if page and (ROOT / "lessons" / f"lesson{page.group(1)}" / "lesson.md").is_file():
+        return True  # a lesson's page, made from its folder when the site is built (docs/tools/hooks.py)
     candidates = [named]
     head, _, tail = named.rpartition("/")
     if "." in tail:  # tests/helpers.assert_same_run: a module and a name in it
         candidates.append(f"{head}/{tail.split('.', 1)[0]}.py")
-    return any((base / c).exists() for base in (ROOT, source.parent, ROOT / "docs") for c in candidates)
+    bases = (ROOT, source.parent, ROOT / "docs", crate_root(source))
+    return any((base / c).exists() for base in bases for c in candidates)
 
 
 def module_exists(name: str) -> bool:
     """`ploc.a.b[.attribute]`: the longest prefix that is a module or package exists, and at most one
     name (a function, class or constant defined in that module) follows it."""
+    if "NN" in name or "NAME" in name:
+        return True  # a template
     parts = name.split(".")
     for top, folder in PACKAGES.items():
         if name == top or name.startswith(top + "."):
@@ -86,7 +142,7 @@ def test_every_named_path_and_module_exists():
             text = file.read_text()
         except UnicodeDecodeError:
             continue
-        for number, line in enumerate(text.splitlines(), 1):
+        for number, line in prose_lines(file, text):
             for match in PATH.finditer(line):
                 if line[match.end():match.end() + 1] in ("*", "{", "<", "$"):
                     continue  # a pattern or a template, not a path
@@ -112,7 +168,7 @@ def test_no_comment_cites_history_or_work_items():
             text = file.read_text()
         except UnicodeDecodeError:
             continue
-        for number, line in enumerate(text.splitlines(), 1):
+        for number, line in prose_lines(file, text):
             if HISTORY.search(line):
                 cited.append(f"{file.relative_to(ROOT)}:{number}: {line.strip()[:100]}")
     assert not cited, "\n".join(cited[:60])

@@ -12,7 +12,7 @@ top down:
 
 Coincident copies (lesson 7) are many slots with equal distances, so the strip shows what the
 scene cannot: which copy picks which. A nearest neighbour farther than r slots away cannot come
-from a correct search, but a learner's wrong run records one (lessons/checker.py draws it): its
+from a correct search, but a learner's wrong run records one (lessons/checker/figure.py draws it): its
 arc is drawn anyway, dashed, deeper than any legal arc and marked "outside the window", since
 that is the mistake to see. A long array shows `MAX_SLOTS` slots around the selected
 cluster, with the rest elided. The nearest neighbours, distances and mutual pairs are the

@@ -1,4 +1,4 @@
-//! The float32 formulas the debugger recomputes for display, mirrored from reference/geometry.py.
+//! The float32 formulas the debugger recomputes for display, mirrored from reference/spec/geometry.py.
 //!
 //! Only the candidate distances in the search window are recomputed (the trace records just the
 //! chosen neighbour's distance). They follow the reference operation for operation: boxes scaled by

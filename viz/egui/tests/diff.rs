@@ -1,4 +1,4 @@
-//! The first divergence between two traces, in the order of reference/compare.py: identical
+//! The first divergence between two traces, in the order of reference/spec/compare.py: identical
 //! runs agree, and a change planted at each step of the pipeline is found at that step, with the
 //! message `ploc compare` prints. (tests/test_egui_debugger.py checks the same cases against the
 //! Python implementation through `ploc-debugger --first-divergence --json`.)

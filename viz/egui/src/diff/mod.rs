@@ -1,4 +1,4 @@
-//! The first divergence between two traces, mirroring reference/compare.py check for check.
+//! The first divergence between two traces, mirroring reference/spec/compare.py check for check.
 //!
 //! The walk follows the pipeline, so the first difference is the earliest cause: the input
 //! (config, primitive count), the normalised frame and Morton codes, the sort, the leaf boxes,
