@@ -160,3 +160,28 @@ def test_the_debugger_opens_at_verifys_first_violation(runs, scene_file, tmp_pat
                            "--no-build"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert f"violation nn.minimum: opens at iteration {k} · nearest_neighbours, node {node} selected, breakpoint set" in done.stdout
+
+
+def test_ploc_view_draws_a_foreign_trace_at_its_violation(runs, tmp_path):
+    trace, (k, slot) = runs["window"]
+    png = tmp_path / "window.png"
+    done = subprocess.run([str(ROOT / ".venv" / "bin" / "ploc"), "view", str(trace), "--step", f"nearest_neighbours:{k}",
+                           "--cluster", str(slot), "--views", "window,candidates", "--save", str(png)],
+                          capture_output=True, text=True, timeout=300, env={**__import__("os").environ, "MPLBACKEND": "Agg"})
+    assert done.returncode == 0, done.stderr
+    assert "absent from the trace, shown as placeholders or derived from nn: frame/exponent" in done.stderr
+    assert png.stat().st_size > 10_000 and f"iteration {k} (of" in done.stdout
+
+
+def test_a_trace_of_nn_and_nodes_only_opens_in_the_visualizers(runs, tmp_path):
+    from ploc.reference.io.archive import read_archive, write_archive
+    from ploc.reference.io.foreign import absent, load_any_trace
+
+    meta, arrays = read_archive(runs["plain"][0], "ploc-trace", 1)
+    keep = ("sort/order", "nodes/lo", "nodes/hi", "nodes/left", "nodes/right", "iterations/offsets", "iterations/nn")
+    write_archive(tmp_path / "nn-only.trace", {"format": "ploc-trace", "version": 1, "primitives": meta["primitives"]},
+                  {k: arrays[k] for k in keep})
+    t = load_any_trace(tmp_path / "nn-only.trace")
+    for name in ("iterations/clusters", "iterations/new_node", "iterations/next_position"):
+        assert np.array_equal(t.arrays[name], arrays[name]), name  # rebuilt from nn exactly as recorded
+    assert {"iterations/distance", "bvh/lo", "meta.json config"} <= set(absent(t))

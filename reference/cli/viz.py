@@ -8,6 +8,8 @@ which works without a display); `animate` writes a GIF or MP4 of the steps; `ren
 
 from __future__ import annotations
 
+import sys
+
 from ploc.reference.spec.errors import PlocError
 from ploc.reference.spec.trace import Trace
 from ploc.reference.cli.common import check_outputs, emit_json
@@ -81,7 +83,12 @@ def _load_finite(path):
     extents, and a damaged file must be named, not drawn as nothing or fail inside matplotlib."""
     import numpy as np
 
-    trace = load_trace(path)
+    from ploc.reference.io.foreign import absent, load_any_trace
+
+    trace = load_any_trace(path)  # another implementation's trace may lack some arrays: derived or filled
+    if absent(trace):
+        print(f"{path}: absent from the trace, shown as placeholders or derived from nn: {', '.join(absent(trace))}",
+              file=sys.stderr)
     for name, array in sorted(trace.arrays.items()):
         if array.dtype.kind == "f" and not np.isfinite(array).all():
             where = np.unravel_index(int(np.argmax(~np.isfinite(array).reshape(-1))), array.shape)

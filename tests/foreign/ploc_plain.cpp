@@ -9,8 +9,11 @@
 // Built with -DBUG_NONMUTUAL it also merges the last two slots when the second-last's neighbour
 // is the last but not the other way round (and neither is in a mutual pair): a rare case. Built
 // with -DBUG_WINDOW its window stops one slot short at the end of the array. Either prints
-// "bug: iteration K slot I" on stderr where the bug first changes the run.
+// "bug: iteration K slot I" on stderr where the bug first changes the run. With $PLOC_PLAIN_TIMING
+// set it prints the seconds spent in the trace writer's calls (the cost of recording).
 #include <algorithm>
+#include <chrono>
+#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -73,6 +76,12 @@ int main(int argc, char** argv) {
     const std::vector<Box> boxes = read_boxes(argv[1]);
     const int radius = argc > 3 ? std::atoi(argv[3]) : 8;
     const int n = static_cast<int>(boxes.size());
+    double writing = 0.0;  // seconds inside the writer's calls
+    auto timed = [&writing](auto call) {
+      auto start = std::chrono::steady_clock::now();
+      call();
+      writing += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
     ploc_trace::Writer w(argv[2], n);
     w.meta_string("execution", "ploc_plain.cpp");
     w.meta_raw("config", "{\"radius\": " + std::to_string(radius) + ", \"ties\": \"paper\", \"leaves\": \"1\"}");
@@ -101,8 +110,8 @@ int main(int argc, char** argv) {
     std::vector<int32_t> order(n);
     std::iota(order.begin(), order.end(), 0);
     std::sort(order.begin(), order.end(), [&](int32_t a, int32_t b) { return codes[a] != codes[b] ? codes[a] < codes[b] : a < b; });
-    w.array("morton/codes", codes.data(), {uint64_t(n)});
-    w.array("sort/order", order.data(), {uint64_t(n)});
+    timed([&] { w.array("morton/codes", codes.data(), {uint64_t(n)}); });
+    timed([&] { w.array("sort/order", order.data(), {uint64_t(n)}); });
 
     // The binary tree: leaf of the i-th sorted primitive at n-1+i, merges numbered down from n-2.
     const int m = 2 * n - 1;
@@ -175,28 +184,29 @@ int main(int argc, char** argv) {
         }
       }
       next_id -= made;
-      w.iteration(count, clusters.data(), nn.data(), distance.data(), new_node.data(), next_position.data());
+      timed([&] { w.iteration(count, clusters.data(), nn.data(), distance.data(), new_node.data(), next_position.data()); });
       clusters.swap(following);
       if (made == 0) throw std::runtime_error("no mutual pair: the loop would not end");
     }
     std::vector<float> lo_f(3 * size_t(m)), hi_f(3 * size_t(m));
     for (int v = 0; v < m; ++v)
       for (int a = 0; a < 3; ++a) lo_f[3 * v + a] = node[v][a], hi_f[3 * v + a] = node[v][a + 3];
-    w.array("nodes/lo", lo_f.data(), {uint64_t(m), 3});
-    w.array("nodes/hi", hi_f.data(), {uint64_t(m), 3});
-    w.array("nodes/left", left.data(), {uint64_t(m)});
-    w.array("nodes/right", right.data(), {uint64_t(m)});
+    timed([&] { w.array("nodes/lo", lo_f.data(), {uint64_t(m), 3}); });
+    timed([&] { w.array("nodes/hi", hi_f.data(), {uint64_t(m), 3}); });
+    timed([&] { w.array("nodes/left", left.data(), {uint64_t(m)}); });
+    timed([&] { w.array("nodes/right", right.data(), {uint64_t(m)}); });
     // The final BVH: the binary tree itself, one primitive per leaf.
     std::vector<int32_t> first(m), count(m);
     for (int v = 0; v < m; ++v) first[v] = left[v] < 0 ? v - (n - 1) : -1, count[v] = left[v] < 0 ? 1 : 0;
-    w.array("bvh/lo", lo_f.data(), {uint64_t(m), 3});
-    w.array("bvh/hi", hi_f.data(), {uint64_t(m), 3});
-    w.array("bvh/left", left.data(), {uint64_t(m)});
-    w.array("bvh/right", right.data(), {uint64_t(m)});
-    w.array("bvh/first", first.data(), {uint64_t(m)});
-    w.array("bvh/count", count.data(), {uint64_t(m)});
-    w.array("bvh/prims", order.data(), {uint64_t(n)});
-    w.finish();
+    timed([&] { w.array("bvh/lo", lo_f.data(), {uint64_t(m), 3}); });
+    timed([&] { w.array("bvh/hi", hi_f.data(), {uint64_t(m), 3}); });
+    timed([&] { w.array("bvh/left", left.data(), {uint64_t(m)}); });
+    timed([&] { w.array("bvh/right", right.data(), {uint64_t(m)}); });
+    timed([&] { w.array("bvh/first", first.data(), {uint64_t(m)}); });
+    timed([&] { w.array("bvh/count", count.data(), {uint64_t(m)}); });
+    timed([&] { w.array("bvh/prims", order.data(), {uint64_t(n)}); });
+    timed([&] { w.finish(); });
+    if (std::getenv("PLOC_PLAIN_TIMING")) std::fprintf(stderr, "trace writing: %.3f s\n", writing);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "ploc_plain: %s\n", e.what());
     return 1;
