@@ -1,7 +1,8 @@
 # PLOC Lab: two commands do all the set-up on a fresh Debian or Ubuntu machine.
 #   make demo   build the embedded default scene, print a report, write the BVH, trace and a picture
 #   make test   the whole test suite (PLOC_STRICT=1 turns skips for missing dependencies into failures)
-#   make schemas    write the C++, GLSL and Rust copies of the spec's schemas (reference/spec/schema)
+#   make schemas    write the C++, GLSL and Rust copies of the spec's schemas (reference/spec/schema),
+#                   and redraw the layer picture of docs/architecture.md from the import graph
 #   make contracts  the import layers (who may import whom), checked by import-linter
 #   make mutation   the planted bugs, and which independent test kills each (docs/how-we-know.md)
 
@@ -39,6 +40,7 @@ contracts: $(STAMP)
 # tests/test_schemas.py fails when one differs from what this writes.
 schemas: $(STAMP)
 	$(BIN)/python -m ploc.reference.tools.schemas
+	$(BIN)/python docs/tools/layers.py
 
 # The planted bugs of docs/how-we-know.md, each run against the independent checks alone (minutes).
 mutation: $(STAMP) $(TEST_PREREQS)
