@@ -18,6 +18,7 @@ them), deliberately wrong ones in `lessons/solutions/wrong/`.
 from __future__ import annotations
 
 import importlib
+import importlib.machinery
 import importlib.util
 import re
 import runpy
@@ -58,7 +59,7 @@ class Lesson:
 
     @cached_property
     def exercise(self):
-        """The lesson's `checks.EXERCISE` (ploc.lessons.exercise.Exercise), or None."""
+        """The lesson's `checks.EXERCISE` (ploc.lessons.declaration.Exercise), or None."""
         if not (self.folder / "checks.py").is_file():
             return None
         return importlib.import_module(f"{self.package}.checks").EXERCISE
@@ -100,8 +101,9 @@ def get(number: int) -> Lesson:
 
 
 def load_module(path: Path, name: str):
-    """Import a Python file by path (a learner's file, a solution)."""
-    spec = importlib.util.spec_from_file_location(name, path)
+    """Import a Python file by path (a learner's file, a solution), whatever its name ends with."""
+    loader = importlib.machinery.SourceFileLoader(name, str(path))
+    spec = importlib.util.spec_from_file_location(name, path, loader=loader)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -114,4 +116,4 @@ def load_code(number: int):
 
 def run_code(number: int) -> None:
     """Run a lesson's code.py as a script (`ploc lesson run N`)."""
-    runpy.run_module(f"{get(number).package}.code", run_name="__main__", alter_sys=True)
+    runpy.run_path(str(get(number).code), run_name="__main__")

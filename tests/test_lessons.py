@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import functools
+import importlib
 import json
 import re
 import time
@@ -691,3 +692,178 @@ def test_claims_of_lesson_10(monkeypatch):
     rows = {r["builder"].split(" (")[0]: r for r in code.compare("builtin:random:n=60")}
     assert "absent" in rows["H-PLOC"] and "absent" in rows["AAC fast"]
     assert abs(rows["PLOC r = 14"]["sah"] / rows["exact"]["sah"] - 1) < 0.05
+
+
+# ---------------------------------------------------------------------------------------------
+# The checker's own boundaries: precision, pictures, messages, files, output and option values
+
+@pytest.mark.parametrize("number,name", [(3, "lesson03_float64_distance.py"), (5, "lesson05_float64_costs.py")])
+def test_a_solution_deciding_in_float64_fails_and_is_told_so(number, name):
+    """The float32 contract: a float32 tie that exact arithmetic breaks, and an order float32
+    rounding inverts, both catch a step that decides in float64, and say that is what it did."""
+    result = check(number, WRONG / name, figure=False)
+    assert not result.matches
+    cases = {p.rule.split(". Rule:")[0]: p for p in result.boundary}
+    tie = next(p for c, p in cases.items() if "tie in float32" in c or "float32 tie" in c)
+    order = next(p for c, p in cases.items() if "float32 rounding inverts" in c)
+    for probe in (tie, order):
+        assert "exact or float64" in probe.got and "float32" in probe.got, probe.lines()
+    assert "(c_i * area) * n" not in result.report() or number == 5  # each exercise its own hints
+
+
+def test_the_float32_cases_are_what_they_claim():
+    """The boxes and costs of the float32 cases, checked with exact arithmetic (fractions)."""
+    from fractions import Fraction
+
+    from ploc.lessons.helpers import distance as helper_distance
+    from ploc.reference.spec.sequential import distance
+
+    search = importlib.import_module(lessons.get(3).package + ".checks")
+    tie, inverted = [boxes for _, boxes, *_ in search.float32_cases()]
+    assert distance(tie[1], tie[0]) == distance(tie[1], tie[2])
+    assert search.exact_distance(tie[1], tie[2]) < search.exact_distance(tie[1], tie[0])
+    assert distance(inverted[1], inverted[2]) < distance(inverted[1], inverted[0])
+    assert search.exact_distance(inverted[1], inverted[0]) < search.exact_distance(inverted[1], inverted[2])
+    collapse = importlib.import_module(lessons.get(5).package + ".checks")
+    from ploc.reference.spec.collapse import collapse_decision
+
+    for args, tie_in_float32 in ((collapse.FLOAT32_TIE, True), (collapse.FLOAT32_ORDER, False)):
+        leaf, interior, _ = collapse_decision(*args, collapse.C_T, collapse.C_I, None)
+        exact_leaf, exact_interior = collapse.exact_costs(*args, collapse.C_T, collapse.C_I)
+        assert (leaf == interior) == tie_in_float32 and (leaf < interior) != (exact_leaf < exact_interior)
+        assert exact_leaf != exact_interior and Fraction(float(interior)) != exact_interior
+    # The learners' helper is the specification's distance, bit for bit (signed zeros included).
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        a, b = (tuple(np.float32(v) for v in rng.choice([-0.0, 0.0, 0.25, -1.5, 3.0], 6)) for _ in range(2))
+        assert np.float32(helper_distance(a, b)).view(np.uint32) == np.float32(distance(a, b)).view(np.uint32)
+
+
+def test_each_check_draws_its_picture_in_a_folder_of_its_own():
+    wrong = WRONG / "lesson02_upper_slot_merges.py"
+    first, second = (Path(check(2, wrong).figure) for _ in range(2))
+    try:
+        assert first != second and first.parent != second.parent and first.is_file() and second.is_file()
+        assert first.parent.name.startswith("ploc-lesson-02-check-")
+    finally:
+        for p in (first, second):
+            p.unlink(missing_ok=True)
+            p.parent.rmdir()
+
+
+def test_coincident_boxes_are_drawn_apart(tmp_path):
+    """A tie between two copies: the learner's choice is drawn inset inside the reference's, and
+    the picture says the boxes are the same."""
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
+    from ploc.lessons.checker import figure
+
+    same = [0.0, 0.0, 0.0, 1.0, 1.0, 0.0]
+    picture = {"boxes": [same, [2.0, 0.0, 0.0, 3.0, 1.0, 0.0], same], "i": 1, "radius": 1, "reference": 0, "yours": 2}
+    ax = Figure().subplots()
+    figure._window(ax, picture)
+    rects = [r for r in ax.patches if isinstance(r, Rectangle)]
+    assert rects[0].get_xy() != rects[2].get_xy() and rects[2].get_width() < rects[0].get_width()
+    assert "slots 0 and 2 are the same box" in ax.get_xlabel()
+
+
+def test_whole_build_messages_name_the_real_cause(tmp_path):
+    """An emptied slot given a position is told it was emptied (its cluster merged into the pair's
+    node), not that it "is now" its old node."""
+    mine = tmp_path / "swapped.py"
+    mine.write_text("def compaction(clusters, nn, new_node):\n"
+                    "    position, kept = [-1] * len(clusters), []\n"
+                    "    for i in range(len(clusters)):\n"
+                    "        lower = new_node[i] >= 0\n"
+                    "        upper = nn[nn[i]] == i and new_node[nn[i]] >= 0\n"
+                    "        if upper:  # the pair's new node, but in the upper slot's place\n"
+                    "            position[i] = len(kept)\n"
+                    "            kept.append(new_node[nn[i]])\n"
+                    "        elif not lower:\n"
+                    "            position[i] = len(kept)\n"
+                    "            kept.append(clusters[i])\n"
+                    "    return position, kept\n")
+    text = check(4, mine, figure=False).report()
+    assert ("next_position sends slot 4 to position 3, but slot 4 is emptied: its cluster 43 merged with slot 3's "
+            "into node 29") in text, text
+    assert "is now node" not in text
+
+
+def test_lesson_8_leaves_the_files_it_names(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert ploc(["lesson", "run", "8"]) == 0
+    out = capsys.readouterr().out
+    good, bad = Path("ploc-lesson-08") / "good.trace", Path("ploc-lesson-08") / "buggy.trace"
+    assert f"-o {good}" in out and f"ploc compare {good} {bad}" in out and f"ploc view {good}" in out
+    assert load_trace(tmp_path / good).iterations > 0 and load_trace(tmp_path / bad).execution == "buggy"
+    assert ploc(["compare", str(good), str(bad)]) == 1
+
+
+def test_lesson_8_calls_the_tools_not_the_cli():
+    text = lessons.get(8).code.read_text()
+    assert "ploc.reference.cli" not in text
+
+
+LOUD_PROGRAM = r"""
+import re, sys
+from ploc.lessons.checker.isolation import check_isolated
+result = check_isolated(2, sys.argv[1])
+# VmHWM: this process's own peak (ru_maxrss would count the forking parent's memory before exec).
+peak = re.search(r"VmHWM:\s+(\d+) kB", open("/proc/self/status").read())[1]
+print(result["matches"], peak, file=sys.__stdout__)
+"""
+
+
+def test_a_learners_huge_or_broken_output_is_bounded_and_shown(tmp_path):
+    """300 MB printed by the learner's file: the parent keeps a head and a tail of it (its peak
+    memory stays far below the output's size); bytes that are not UTF-8 and lone surrogates print."""
+    import subprocess
+    import sys
+
+    loud = tmp_path / "loud.py"
+    loud.write_text(lessons.get(2).solution.read_text() + 'import sys\nline = "x" * 999 + "\\n"\n'
+                    "for _ in range(300_000):\n    sys.stdout.write(line)\n"
+                    'sys.stdout.buffer.write(b"\\xff\\xfe not utf-8\\n")\nprint("\\udcff a lone surrogate")\n')
+    done = subprocess.run([sys.executable, "-c", LOUD_PROGRAM, str(loud)], capture_output=True, timeout=120)
+    matches, peak_kib = done.stdout.decode().split()
+    assert matches == "True", done.stderr[-2000:]
+    assert int(peak_kib) < 150 * 1024, f"the parent peaked at {int(peak_kib) // 1024} MiB for 300 MB of output"
+    shown = done.stderr.decode("utf-8")
+    assert len(shown) < 200_000 and "bytes of your program's output left out" in shown
+    assert "\ufffd\ufffd not utf-8" in shown and "\\udcff a lone surrogate" in shown
+
+
+@pytest.mark.parametrize("value", ["1e-9", "-1", "nan", "inf", "-inf", "2e9", "soon"])
+def test_time_limits_that_are_no_time_limit_are_refused_in_one_line(value, capsys):
+    with pytest.raises(SystemExit) as refused:  # argparse's usage error: exit 2, before any work
+        ploc(["lesson", "check", "2", str(lessons.get(2).solution), f"--time-limit={value}"])
+    assert refused.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "is not a time limit" in err and value in err, err
+
+
+def test_save_trace_never_writes_over_an_input(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    mine = tmp_path / "mine.reference.py"
+    mine.write_text(lessons.get(2).solution.read_text())
+    before = mine.read_bytes()
+    # The reference's trace is derived from --save-trace: mine.py -> mine.reference.py, the input.
+    assert ploc(["lesson", "check", "2", "mine.reference.py", "--save-trace", "mine.py"]) == 2
+    err = capsys.readouterr().err
+    assert "mine.reference.py" in err and "is an input" in err and len(err.strip().splitlines()) == 1
+    assert ploc(["lesson", "check", "2", "mine.reference.py", "--save-trace", "mine.reference.py"]) == 2
+    assert mine.read_bytes() == before and not (tmp_path / "mine.py").exists()
+    from ploc.reference.spec.errors import PlocError
+
+    with pytest.raises(PlocError, match="is an input"):
+        check(2, mine, save_trace=tmp_path / "mine.py", figure=False)
+    assert mine.read_bytes() == before
+
+
+def test_a_learners_file_named_like_an_option_is_a_file(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "-h").write_text(lessons.get(2).solution.read_text())
+    assert ploc(["lesson", "check", "2", "--", "-h"]) == 0
+    assert "from -h against the reference" in capsys.readouterr().out
+    assert ploc(["lesson", "check", "2", "./-h", "--json"]) == 0
