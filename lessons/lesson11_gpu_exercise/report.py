@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+SHOWN = 2  # failing runs whose explanation the report prints
+
 
 @dataclass
 class ShaderCheck:
@@ -38,9 +40,12 @@ class ShaderCheck:
             return "\n".join(lines + [f"  FAIL {self.problem}", "not yet: fix the first error above, then check again"])
         lines.append("  ok   compiles (OpenGL 4.3, with every window size the build uses)")
         lines.append("  whole GL builds with your shader (trace against the reference's trace):")
+        explained = 0  # the first failures in full; the later ones by their first line
         for c in self.cases:
             lines.append(f"  {'ok  ' if c.matches else 'FAIL'} {c.run}: {c.summary}")
-            lines += [f"       {d}" for d in c.details]
+            if not c.matches and explained < SHOWN:
+                lines += [f"       {d}" for d in c.details]
+                explained += 1
         t = self.traces
         if t:
             at = f" --step {t['step']} --cluster {t['cluster']}" if "step" in t else ""

@@ -211,8 +211,11 @@ def _d_exact(lo, hi, i, j) -> float:
     return float(2.0 * ((d[0] * d[1] + d[1] * d[2]) + d[2] * d[0]))
 
 
-def explain(stop: Stop, reference: Trace, config: Config) -> list[str]:
-    """What the first difference of the search says about the shader, in a few lines."""
+SHADER_FORMULA = "common.glsl's surface_area of the union, in float32, `precise`, summed in its order"
+
+
+def explain(stop: Stop, reference: Trace, config: Config, formula: str = SHADER_FORMULA) -> list[str]:
+    """What the first difference of the search says about the search, in a few lines."""
     k, i = stop.iteration, stop.slot
     if stop.note and stop.reference is None:
         return [f"iteration {k}, slot {i}: {stop.note}"]
@@ -225,9 +228,8 @@ def explain(stop: Stop, reference: Trace, config: Config) -> list[str]:
         lines = [f"iteration {k}, slot {i}: both pick slot {ref_j}, but your distance is {_bits(stop.yours)} and "
                  f"the float32 formula's is {_bits(ref_d)}"]
         ulps = abs(int(np.float32(stop.yours).view(np.int32)) - int(np.float32(ref_d).view(np.int32)))
-        lines.append(f"{ulps} ulp apart: the distance must be common.glsl's surface_area of the union, in float32, "
-                     "`precise`, summed in its order; another precision (double) or another order of the sums "
-                     "rounds differently")
+        lines.append(f"{ulps} ulp apart: the distance must be {formula}; another precision (double) or another "
+                     "order of the sums rounds differently")
         return lines
     j = int(stop.yours)
     lines = [f"iteration {k}, slot {i}: your nearest neighbour is slot {j}, the reference's is slot {ref_j}; {window}"]
@@ -249,7 +251,7 @@ def explain(stop: Stop, reference: Trace, config: Config) -> list[str]:
     lines.append(f"d({i}, {ref_j}) = {_bits(dref)} is smaller than d({i}, {j}) = {_bits(dj)}")
     if (exact_j < exact_ref) != (dj < dref):
         return lines + [f"in exact arithmetic slot {j} is nearer ({exact_j!r} against {exact_ref!r}); in float32 it "
-                        f"is not: PLOC decides on the float32 distances, so compute them as common.glsl does"]
+                        f"is not: PLOC decides on the float32 distances, {formula}"]
     if ref_j in (i - r, i + r, max(0, i - r), min(c - 1, i + r)):
         lines.append(f"slot {ref_j} is at an end of the window: does your loop reach both ends, i - r and i + r "
                      "(clamped to 0 .. c - 1)?")
