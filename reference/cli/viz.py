@@ -90,7 +90,8 @@ def _load_finite(path):
         print(f"{path}: absent from the trace, shown as placeholders or derived from nn: {', '.join(absent(trace))}",
               file=sys.stderr)
     for name, array in sorted(trace.arrays.items()):
-        if array.dtype.kind == "f" and not np.isfinite(array).all():
+        shown = name.endswith(("/lo", "/hi")) or name.startswith(("scene/", "morton/frame")) or name == "iterations/distance"
+        if shown and array.dtype.kind == "f" and not np.isfinite(array).all():
             where = np.unravel_index(int(np.argmax(~np.isfinite(array).reshape(-1))), array.shape)
             raise PlocError(f"{path}: {name}{list(map(int, where))} is {array[where]}: a trace's boxes, distances and "
                             f"Morton frame are finite (the file is damaged)")

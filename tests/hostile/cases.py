@@ -608,5 +608,7 @@ OPTIONS = [
          code=0, words=('"builds"',), outputs=("frames", "frames/frame_0000.bvh", "frames/frame_0001.bvh")),
 ]
 
+from tests.hostile import cases_boundary  # noqa: E402  (its cases read BASE, defined above)
+
 CASES = [*SCENE_FILES, *SCENE_PATHS, *PROCEDURAL, *CONTAINER, *TRACE_SCHEMA, *COMPARE, *BVH, *BENCH, *LESSON,
-         *OUTPUTS, *OPTIONS]
+         *OUTPUTS, *OPTIONS, *cases_boundary.CASES]
