@@ -114,6 +114,7 @@ nav:
       - "Architecture: layers, vocabulary, Config": architecture.md
       - Executions and their equivalence: executions.md
       - Trace format: trace-format.md
+      - Debug your own PLOC: debug-your-own-ploc.md
       - Numerical robustness: robustness.md
       - How we know it is right: how-we-know.md
       - "Input limits and the file boundary": limits.md

@@ -185,3 +185,30 @@ def test_a_trace_of_nn_and_nodes_only_opens_in_the_visualizers(runs, tmp_path):
     for name in ("iterations/clusters", "iterations/new_node", "iterations/next_position"):
         assert np.array_equal(t.arrays[name], arrays[name]), name  # rebuilt from nn exactly as recorded
     assert {"iterations/distance", "bvh/lo", "meta.json config"} <= set(absent(t))
+
+
+def test_the_debug_your_own_ploc_page_shows_real_output(runs, scene_file):
+    """Each `ploc ...` command in docs/debug-your-own-ploc.md's console blocks, run on the same
+    traces (the same boxes, radius 8), prints what the page shows (timings masked)."""
+    import os
+
+    folder = scene_file.parent
+    env = {**os.environ, "PATH": f"{ROOT / '.venv' / 'bin'}{os.pathsep}{os.environ['PATH']}", "MPLBACKEND": "Agg"}
+    subprocess.run(["ploc", "trace", "builtin:teaching", "--leaves", "adaptive", "-o", "teaching.trace", "--json"], cwd=folder,
+                   env=env, capture_output=True, check=True)
+    page = (ROOT / "docs" / "debug-your-own-ploc.md").read_text()
+    mask = lambda text: re.sub(r"opened in [0-9.]+ s", "opened in T s", text).strip()  # noqa: E731
+    checked = 0
+    for block in re.findall(r"```console\n(.*?)```", page, re.S):
+        for command, shown in re.findall(r"^\$ (.*)\n((?:(?!\$ ).*\n)*)", block, re.M):
+            if not command.startswith("ploc "):
+                continue
+            if command.startswith("ploc debug"):
+                command += " --no-build"
+            done = subprocess.run(command, shell=True, cwd=folder, env=env, capture_output=True, text=True, timeout=300)
+            out = done.stdout + done.stderr if command.startswith("ploc view") else done.stdout
+            got = "\n".join(sorted(mask(out).splitlines())) if command.startswith("ploc view") else mask(out)
+            want = "\n".join(sorted(mask(shown).splitlines())) if command.startswith("ploc view") else mask(shown)
+            assert got == want, f"$ {command}\n--- the page shows:\n{want}\n--- the run prints:\n{got}"
+            checked += 1
+    assert checked >= 6

@@ -131,14 +131,18 @@ def check_level3(t: TraceData, choices: Choices, leaf_lo, leaf_hi, factor: float
         found = None  # (slot, candidate, distance): the lowest slot that a candidate beats
         for o in range(1, reach + 1):
             d = union_area(flo[:-o], fhi[:-o], flo[o:], fhi[o:], dtype)  # d(i, i+o) for i < c - o
-            for i, j in ((slots[:-o], slots[o:]), (slots[o:], slots[:-o])):
-                beats = d < limit[i]
+            for mine, other in ((slice(0, c - o), slice(o, c)), (slice(o, c), slice(0, c - o))):  # i -> i+o, then i+o -> i
+                beats = d < limit[mine]
                 if ties != "unspecified":
-                    beats |= (d == d_nn[i]) & (tie_key(i, j, ties) < key_nn[i])
+                    equal = np.flatnonzero(d == d_nn[mine])  # the tie rule decides only among equal distances
+                    if equal.size:
+                        i, j = slots[mine][equal], slots[other][equal]
+                        beats[equal] |= tie_key(i, j, ties) < key_nn[i]
                 if beats.any():
                     x = _first(beats)
-                    if found is None or int(i[x]) < found[0]:
-                        found = (int(i[x]), int(j[x]), d[x])
+                    s_, cand = int(slots[mine][x]), int(slots[other][x])
+                    if found is None or s_ < found[0]:
+                        found = (s_, cand, d[x])
         if found is not None:
             s, cand, dc = found
             rule = "nn.float32" if strict else "nn.minimum"
