@@ -56,7 +56,8 @@ def assert_same(expected, actual, label: str) -> None:
     where = first_difference(expected, actual)
     assert where is None, f"{label}: the native tree differs from the numpy one at {where}"
     assert expected.bvh.digest() == actual.bvh.digest() and expected.binary.digest() == actual.binary.digest()
-    assert (expected.frame_exponent, expected.iterations, expected.extra) == (actual.frame_exponent, actual.iterations, actual.extra), label
+    counts = {k: v for k, v in actual.extra.items() if k != "stage_seconds"}  # the C++ stage timers are its own
+    assert (expected.frame_exponent, expected.iterations, expected.extra) == (actual.frame_exponent, actual.iterations, counts), label
 
 
 BOXES = {

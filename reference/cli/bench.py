@@ -35,6 +35,13 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the JSON document instead of the tables")
     p.add_argument("--markdown", help="also write the tables as Markdown to this file (for docs/benchmarks.md)")
     p.add_argument("--from-json", help="re-render the tables, plots and Markdown of an earlier bench.json; run nothing")
+    p.add_argument("--impl", action="append", metavar="NAME",
+                   help="only the methods of these registered executions or baselines (repeatable), e.g. "
+                        "--impl native --impl lbvh-native; with --paper-scale, the baselines beside PLOC")
+    p.add_argument("--paper-scale", action="store_true",
+                   help="the PLOC paper's figures at its scale (tools/bench/paper_scale.py): SAH cost, build time "
+                        "and time to image against r on tiled meshes of about 5M and 12M triangles; scenes are "
+                        "SHARED_NAME:TILES (default dragon_res2:25 igea:47); --out default out/paper-scale")
     p.set_defaults(run=run_bench)
 
 
@@ -60,6 +67,8 @@ def run_bench(args) -> int:
     from ploc.reference.tools.scenes import load_scene
     from ploc.reference.cli.common import emit_json
 
+    if args.paper_scale:
+        return run_paper_scale(args)
     if args.embree_threads < 0:
         raise ConfigError(f"--embree-threads must be >= 0 (0: every core), got {args.embree_threads}")
     repeats = args.repeats if args.repeats is not None else (1 if args.quick else 3)
@@ -88,6 +97,8 @@ def run_bench(args) -> int:
                                    image_width=image_width(args.quick), window_samples=64 if args.quick else 128,
                                    embree_threads=args.embree_threads, sah=sah)
         method_list = methods.method_list(args.quick, radii, sah)
+        if args.impl:
+            method_list = [m for m in method_list if m.impl in _known_impls(args.impl)]
         info = machine.describe(args.embree_threads)
         rows = _run_with_progress(engine, scenes, method_list, settings, Console(stderr=True))
         unavailable = methods.unavailable_executions()
@@ -114,6 +125,79 @@ def run_bench(args) -> int:
             stdout.print(f"not measured: {name}: {reason}", highlight=False)
         stdout.print(f"wrote {json_path}" + "".join(f"\nwrote {p}" for p in pictures), highlight=False)
     problems = report.failures(rows)
+    for line in problems:
+        print(f"ploc bench: check failed: {line}", file=sys.stderr)
+    return 1 if problems else 0
+
+
+def _known_impls(names: list[str]) -> list[str]:
+    from ploc.reference.tools import executions
+
+    for name in names:
+        executions.get(name)  # a ConfigError naming the registered ones
+    return names
+
+
+def run_paper_scale(args) -> int:
+    """`ploc bench --paper-scale`: one run, tables on stdout, paper_scale.json and the plots in --out."""
+    import os
+
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # as run_bench: before OpenMP loads
+    from ploc.reference.cli.common import check_outputs
+    from ploc.reference.tools.bench import machine, paper_scale
+    from ploc.reference.tools.metrics.sah import parse_constants
+
+    repeats = args.repeats if args.repeats is not None else 3
+    if repeats < 1:
+        raise ConfigError(f"--repeats must be at least 1, got {repeats}")
+    try:
+        radii = [int(r) for r in args.radii.split(",")] if args.radii else list(paper_scale.RADII)
+    except ValueError:
+        raise ConfigError(f"--radii must be comma-separated integers, got {args.radii!r}") from None
+    if any(r < 1 for r in radii):
+        raise ConfigError(f"--radii must be >= 1, got {args.radii!r}")
+    baselines = paper_scale.BASELINES
+    if args.impl:
+        _known_impls(args.impl)
+        baselines = tuple(b for b in baselines if b[1] in args.impl)
+    specs = [paper_scale.parse_scene(s) for s in args.scenes] if args.scenes else list(paper_scale.SCENES)
+    check_outputs((args.markdown, "--markdown"))
+    out = Path(args.out if args.out != "out/bench" else "out/paper-scale")
+    method_list = paper_scale.method_list(radii, baselines, parse_constants(args.sah))
+    missing = paper_scale.unavailable(method_list)
+    if missing:
+        raise ConfigError("paper-scale methods not available here: " + "; ".join(f"{k}: {v}" for k, v in missing.items()))
+    info = machine.describe(args.embree_threads)
+    rows = []
+    console = Console(stderr=True)
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  console=console, disable=not console.is_terminal) as bar:
+        task = bar.add_task("paper scale", total=len(specs) * len(method_list))
+        for name, copies in specs:
+            bar.update(task, description=f"tiling {name} x{copies}")
+            scene = paper_scale.tiled_scene(name, copies)
+
+            def progress(scene, method):
+                bar.update(task, description=f"{scene.name}: {method.label}")
+
+            rows += paper_scale.measure_scene(scene, method_list, repeats, progress)
+            bar.advance(task, len(method_list))
+            del scene
+    settings = {"repeats": repeats, "radii": radii, "scenes": [f"{n}:{c}" for n, c in specs],
+                "frame": list(paper_scale.FRAME), "sample_width": paper_scale.SAMPLE_WIDTH,
+                "sah_constants": list(parse_constants(args.sah))}
+    json_path = paper_scale.write_json(out / "paper_scale.json", info, settings, rows, {})
+    pictures = [] if args.no_plots else paper_scale.write_plots(rows, info, out)
+    table = paper_scale.markdown(rows)
+    if args.markdown:
+        from ploc.reference.io.files import atomic_path
+        with atomic_path(args.markdown) as tmp:
+            tmp.write_text(table + "\n")
+    print(table)
+    print(f"wrote {json_path}" + "".join(f"\nwrote {p}" for p in pictures))
+    problems = paper_scale.failures(rows)
     for line in problems:
         print(f"ploc bench: check failed: {line}", file=sys.stderr)
     return 1 if problems else 0

@@ -11,6 +11,7 @@
 - The PLOC paper's other competitors and PLOC's successor, each at its paper's preset, with
   adaptive leaves as in the paper's comparison (PAPER_BASELINES): HLBVH, ATRBVH, AAC-fast,
   AAC-HQ, and H-PLOC (numpy) at r = 8 and at PLOC's r = 14.
+- The C++ versions of LBVH, HLBVH and ATRBVH (not in quick runs), adaptive leaves.
 - Embree at low, medium and high quality: its own build time (the scene commit), and for low and
   medium the SAH and ray cost of its binary tree from rtcBuildBVH (embree.py says why not high).
 """
@@ -28,6 +29,7 @@ EXACT_LIMIT = 7_000
 SEQUENTIAL_LIMIT = 5_000
 QUICK_RADII = (1, 14)
 # (registry name, row label, radius or None): the paper's comparison beside PLOC (adaptive leaves).
+NATIVE_BASELINES = ("lbvh-native", "hlbvh-native", "atrbvh-native")
 PAPER_BASELINES = (("hlbvh", "HLBVH", None), ("atrbvh", "ATRBVH", None), ("aac-fast", "AAC-fast", None),
                    ("aac-hq", "AAC-HQ", None), ("hploc", "H-PLOC r=8", 8), ("hploc", "H-PLOC r=14", 14))
 
@@ -90,6 +92,12 @@ def method_list(quick: bool = False, radii=None, sah: tuple[float, float] = (3.0
             continue
         cfg = base.replace(leaves="adaptive", radius=radius or base.radius)
         methods.append(Method(label, impl, "adaptive", impl, cfg))
+    # The C++ LBVH, HLBVH and ATRBVH (baselines/native/): their numpy twins' trees, timed as native code.
+    for impl in NATIVE_BASELINES if not quick else ():
+        if executions.get(impl).unavailable() is None:
+            family = impl.removesuffix("-native")
+            label = {"lbvh": "LBVH", "hlbvh": "HLBVH", "atrbvh": "ATRBVH"}[family]
+            methods.append(Method(f"{label} (native)", family, "adaptive", impl, base.replace(leaves="adaptive")))
     from ploc.reference.tools.embree import unavailable
 
     if unavailable() is None:

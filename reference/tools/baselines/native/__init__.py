@@ -71,10 +71,11 @@ def _leaves(config) -> tuple:
 
 
 def _output(raw, config, iterations: int = 0, extra: dict | None = None) -> BuildOutput:
-    binary_arrays, final_arrays, exponent, _ = raw
+    binary_arrays, final_arrays, exponent, _, stages = raw
     binary = Bvh.from_arrays(binary_arrays)
     bvh = Bvh.from_arrays(final_arrays) if final_arrays is not None else binary
-    return BuildOutput(bvh=bvh, binary=binary, iterations=iterations, frame_exponent=exponent, extra=extra or {})
+    extra = dict(extra or {}, stage_seconds=dict(stages))  # where the time goes (not part of the tree)
+    return BuildOutput(bvh=bvh, binary=binary, iterations=iterations, frame_exponent=exponent, extra=extra)
 
 
 def _boxes(boxes: np.ndarray) -> np.ndarray:

@@ -12,18 +12,18 @@
 namespace baselines {
 
 struct AtrbvhTree {
-  std::vector<i32> left, right;  // radix-tree ids, restructured
+  Vec<i32> left, right;  // radix-tree ids, restructured
   int64_t restructured = 0;
 };
 
 // One treelet: form it (largest-area leaf expanded first), cluster its leaves greedily, keep the
 // new topology if its SAH cost is lower. Reads and writes nodes of v's subtree only.
-inline bool restructure(i32 v, int t, std::vector<i32>& left, std::vector<i32>& right, std::vector<float>& lo,
-                        std::vector<float>& hi, std::vector<float>& area, std::vector<float>& cost, float c_t) {
+inline bool restructure(i32 v, int t, Vec<i32>& left, Vec<i32>& right, Vec<float>& lo,
+                        Vec<float>& hi, Vec<float>& area, Vec<float>& cost, float c_t) {
   // Scratch reused across calls on each thread (one treelet per call, millions of calls).
-  thread_local std::vector<i32> leaves, internal, s_node, new_left, new_right;
-  thread_local std::vector<float> s_lo, s_hi, s_cost, d, new_lo, new_hi, new_cost;
-  thread_local std::vector<unsigned char> active;
+  thread_local Vec<i32> leaves, internal, s_node, new_left, new_right;
+  thread_local Vec<float> s_lo, s_hi, s_cost, d, new_lo, new_hi, new_cost;
+  thread_local Vec<unsigned char> active;
   leaves.resize(t), internal.resize(t - 1);
   leaves[0] = left[v];
   leaves[1] = right[v];
@@ -97,15 +97,15 @@ inline bool restructure(i32 v, int t, std::vector<i32>& left, std::vector<i32>& 
 inline AtrbvhTree atrbvh(const Hierarchy& h, int t, int passes, float c_t, float c_i) {
   const int64_t n = h.n, m = 2 * n - 1;
   AtrbvhTree out{h.left, h.right, 0};
-  std::vector<i32>& left = out.left;
-  std::vector<i32>& right = out.right;
-  std::vector<float> lo(3 * m), hi(3 * m), area(m), cost(m);
+  Vec<i32>& left = out.left;
+  Vec<i32>& right = out.right;
+  Vec<float> lo(3 * m), hi(3 * m), area(m), cost(m);
   for (int64_t k = 0; k < n; ++k)
     for (int a = 0; a < 3; ++a) {
-      lo[3 * (n - 1 + k) + a] = h.frame[6 * int64_t(h.order[k]) + a];
-      hi[3 * (n - 1 + k) + a] = h.frame[6 * int64_t(h.order[k]) + 3 + a];
+      lo[3 * (n - 1 + k) + a] = h.frame(h.order[k], a);
+      hi[3 * (n - 1 + k) + a] = h.frame(h.order[k], 3 + a);
     }
-  std::vector<i32> bfs;
+  Vec<i32> bfs;
   const auto breadth_first = [&] {
     bfs.assign(1, 0);
     for (size_t k = 0; k < bfs.size(); ++k)
@@ -122,9 +122,9 @@ inline AtrbvhTree atrbvh(const Hierarchy& h, int t, int passes, float c_t, float
   }
 #pragma omp parallel for
   for (int64_t v = 0; v < m; ++v) area[v] = surface_area(&lo[3 * v], &hi[3 * v]);
-  std::vector<int64_t> size(m);
-  std::vector<int> height(m);
-  std::vector<i32> schedule(n - 1);
+  Vec<int64_t> size(m);
+  Vec<int> height(m);
+  Vec<i32> schedule(n - 1);
   for (int pass = 0; pass < passes; ++pass) {
 #pragma omp parallel for
     for (int64_t k = n - 1; k < m; ++k) cost[k] = c_i * area[k];

@@ -5,10 +5,16 @@
 // the trees are the numpy baselines' bit for bit.
 #pragma once
 
+#include <chrono>
 #include <cmath>
+#include <string>
+#include <utility>
 #include <cstdint>
+#include <algorithm>
 #include <cstring>
 #include <vector>
+
+#include "memory.h"
 
 namespace baselines {
 
@@ -42,10 +48,11 @@ struct Hierarchy {
   int64_t n = 0;
   int exponent = 0;
   float scale = 1.0f;
-  std::vector<float> frame;   // (n, 2, 3) boxes in the normalised frame, input order
-  std::vector<u64> codes;     // Morton codes in sorted order
-  std::vector<i32> order;     // primitive at each sorted position
-  std::vector<i32> left, right, first, last;  // Karras ids: interior i, leaf of position k at n-1+k
+  const float* input = nullptr;  // (n, 2, 3) boxes, input order; times `scale`: the normalised frame
+  float frame(int64_t k, int j) const { return input[6 * k + j] * scale; }  // j: lo x,y,z then hi x,y,z
+  Vec<u64> codes;     // Morton codes in sorted order
+  Vec<i32> order;     // primitive at each sorted position
+  Vec<i32> left, right, first, last;  // Karras ids: interior i, leaf of position k at n-1+k
 };
 
 inline u64 spread3(u64 q) {  // morton.spread_bits: two zero bits after each of the low 21 bits
@@ -66,9 +73,9 @@ inline float quantisation_scale(float extent, int k) {
 }
 
 // Step 2 of the spec with Config.morton_axes = "all" and plain (not extended) codes.
-inline void morton_codes(const float* frame, int64_t n, int morton_bits, std::vector<u64>& codes) {
+inline void morton_codes(const float* input, float s, int64_t n, int morton_bits, Vec<u64>& codes) {
   const int k = morton_bits / 3;
-  std::vector<float> c(3 * n);
+  Vec<float> c(3 * n);
   float cmin[3] = {INFINITY, INFINITY, INFINITY}, cmax[3] = {-INFINITY, -INFINITY, -INFINITY};
 #pragma omp parallel
   {
@@ -76,7 +83,7 @@ inline void morton_codes(const float* frame, int64_t n, int morton_bits, std::ve
 #pragma omp for nowait
     for (int64_t i = 0; i < n; ++i)
       for (int a = 0; a < 3; ++a) {
-        const float v = frame[6 * i + a] * 0.5f + frame[6 * i + 3 + a] * 0.5f;
+        const float v = (input[6 * i + a] * s) * 0.5f + (input[6 * i + 3 + a] * s) * 0.5f;
         c[3 * i + a] = v;
         lmin[a] = v < lmin[a] ? v : lmin[a];
         lmax[a] = v > lmax[a] ? v : lmax[a];
@@ -106,17 +113,20 @@ inline void morton_codes(const float* frame, int64_t n, int morton_bits, std::ve
 }
 
 // Stable LSD radix sort by code from index order: the spec's (code, index) key.
-inline void sort_by_code(const std::vector<u64>& codes, int bits, std::vector<i32>& order, std::vector<u64>& sorted) {
+inline void sort_by_code(const Vec<u64>& codes, int bits, Vec<i32>& order, Vec<u64>& sorted) {
   const int64_t n = static_cast<int64_t>(codes.size());
-  std::vector<u64> key(codes), key_tmp(n);
-  std::vector<i32> idx(n), idx_tmp(n);
+  Vec<u64> key(codes), key_tmp(n);
+  Vec<i32> idx(n), idx_tmp(n);
   for (int64_t i = 0; i < n; ++i) idx[i] = static_cast<i32>(i);
-  for (int shift = 0; shift < bits; shift += 8) {
-    int64_t count[257] = {0};
-    for (int64_t i = 0; i < n; ++i) ++count[((key[i] >> shift) & 255u) + 1];
-    for (int d = 0; d < 256; ++d) count[d + 1] += count[d];
+  constexpr int DIGIT = 11;
+  constexpr u64 MASK = (1u << DIGIT) - 1;
+  Vec<int64_t> count(MASK + 2);
+  for (int shift = 0; shift < bits; shift += DIGIT) {
+    std::fill(count.begin(), count.end(), 0);
+    for (int64_t i = 0; i < n; ++i) ++count[((key[i] >> shift) & MASK) + 1];
+    for (u64 d = 0; d <= MASK; ++d) count[d + 1] += count[d];
     for (int64_t i = 0; i < n; ++i) {
-      const int64_t at = count[(key[i] >> shift) & 255u]++;
+      const int64_t at = count[(key[i] >> shift) & MASK]++;
       key_tmp[at] = key[i];
       idx_tmp[at] = idx[i];
     }
@@ -175,18 +185,28 @@ inline void radix_tree(Hierarchy& h) {
 }
 
 // hierarchy.radix_hierarchy: frame, codes, sort, tree (n >= 2).
-inline Hierarchy radix_hierarchy(const Boxes& b, int morton_bits) {
+using Stages = std::vector<std::pair<std::string, double>>;
+
+inline Hierarchy radix_hierarchy(const Boxes& b, int morton_bits, Stages& stages) {
+  auto mark = std::chrono::steady_clock::now();
+  const auto lap = [&](const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    stages.emplace_back(stage, std::chrono::duration<double>(now - mark).count());
+    mark = now;
+  };
   Hierarchy h;
   h.n = b.n;
   h.exponent = frame_exponent(b);
   h.scale = std::ldexp(1.0f, -h.exponent);
-  h.frame.resize(6 * b.n);
-#pragma omp parallel for
-  for (int64_t k = 0; k < 6 * b.n; ++k) h.frame[k] = b.p[k] * h.scale;
-  std::vector<u64> codes;
-  morton_codes(h.frame.data(), b.n, morton_bits, codes);
+  h.input = b.p;
+  Vec<u64> codes;
+  lap("frame");
+  morton_codes(h.input, h.scale, b.n, morton_bits, codes);
+  lap("morton codes");
   sort_by_code(codes, morton_bits, h.order, h.codes);
+  lap("sort");
   radix_tree(h);
+  lap("radix tree");
   return h;
 }
 

@@ -15,16 +15,16 @@ namespace baselines {
 constexpr int BINS = 16;
 
 struct Clusters {
-  std::vector<i32> root;      // the radix-tree node of each cluster, in Morton order
-  std::vector<float> lo, hi, c;  // (q, 3) boxes and box centroids, normalised frame
-  std::vector<int64_t> n;     // primitives per cluster
+  Vec<i32> root;      // the radix-tree node of each cluster, in Morton order
+  Vec<float> lo, hi, c;  // (q, 3) boxes and box centroids, normalised frame
+  Vec<int64_t> n;     // primitives per cluster
 };
 
 // hlbvh.cluster_roots: the first node on each root path whose range lies in one cell.
 inline Clusters cluster_roots(const Hierarchy& h, int top_bits, int code_bits) {
   const int shift = code_bits - top_bits;
   Clusters cl;
-  std::vector<i32> stack{0};
+  Vec<i32> stack{0};
   while (!stack.empty()) {
     const i32 v = stack.back();
     stack.pop_back();
@@ -45,10 +45,11 @@ inline Clusters cluster_roots(const Hierarchy& h, int top_bits, int code_bits) {
     const i32 v = cl.root[k];
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (i32 s = h.first[v]; s <= h.last[v]; ++s) {
-      const float* b = &h.frame[6 * static_cast<int64_t>(h.order[s])];
+      const int64_t p = h.order[s];
       for (int a = 0; a < 3; ++a) {
-        lo[a] = b[a] < lo[a] ? b[a] : lo[a];
-        hi[a] = b[3 + a] > hi[a] ? b[3 + a] : hi[a];
+        const float l = h.frame(p, a), u = h.frame(p, 3 + a);
+        lo[a] = l < lo[a] ? l : lo[a];
+        hi[a] = u > hi[a] ? u : hi[a];
       }
     }
     for (int a = 0; a < 3; ++a) {
@@ -63,7 +64,7 @@ inline Clusters cluster_roots(const Hierarchy& h, int top_bits, int code_bits) {
 
 // hlbvh.binned_sah_split for one node: (axis, last left bin), axis -1 where no bin boundary
 // separates the clusters; `bins` gets each member's bin on every axis.
-inline std::pair<int, int> binned_split(const Clusters& cl, const std::vector<i32>& members,
+inline std::pair<int, int> binned_split(const Clusters& cl, const Vec<i32>& members,
                                         std::vector<std::array<int, 3>>& bins) {
   float seg_lo[3] = {INFINITY, INFINITY, INFINITY}, seg_hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (i32 k : members)
@@ -130,7 +131,7 @@ inline std::pair<int, int> binned_split(const Clusters& cl, const std::vector<i3
 }
 
 struct HlbvhTree {
-  std::vector<i32> left, right;  // radix-tree ids 0 .. 2n-2, top nodes after them
+  Vec<i32> left, right;  // radix-tree ids 0 .. 2n-2, top nodes after them
   i32 root;
   int64_t clusters;
 };
@@ -139,24 +140,24 @@ inline HlbvhTree hlbvh(const Hierarchy& h, int top_bits, int code_bits) {
   const Clusters cl = cluster_roots(h, top_bits, code_bits);
   const int64_t q = static_cast<int64_t>(cl.root.size());
   HlbvhTree t{h.left, h.right, 0, q};
-  const auto top_node = [&](const std::vector<i32>& members) -> i32 {
+  const auto top_node = [&](const Vec<i32>& members) -> i32 {
     if (members.size() == 1) return cl.root[members[0]];
     t.left.push_back(-1);
     t.right.push_back(-1);
     return static_cast<i32>(t.left.size() - 1);
   };
-  std::vector<i32> all(q);
+  Vec<i32> all(q);
   for (int64_t k = 0; k < q; ++k) all[k] = static_cast<i32>(k);
   t.root = top_node(all);
   if (q == 1) return t;
-  std::vector<std::pair<i32, std::vector<i32>>> stack;
+  std::vector<std::pair<i32, Vec<i32>>> stack;
   stack.emplace_back(t.root, std::move(all));
   std::vector<std::array<int, 3>> bins;
   while (!stack.empty()) {
     auto [node, members] = std::move(stack.back());
     stack.pop_back();
     const auto [axis, split_bin] = binned_split(cl, members, bins);
-    std::vector<i32> lhs, rhs;  // stable partition: both sides stay in Morton order
+    Vec<i32> lhs, rhs;  // stable partition: both sides stay in Morton order
     const size_t half = members.size() / 2;
     for (size_t i = 0; i < members.size(); ++i) {
       const bool goes_left = axis < 0 ? i < half : bins[i][axis] <= split_bin;

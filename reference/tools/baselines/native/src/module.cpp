@@ -5,6 +5,8 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+#include <chrono>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -22,10 +24,10 @@ namespace {
 using BoxArray = nb::ndarray<const float, nb::shape<-1, 2, 3>, nb::c_contig, nb::device::cpu>;
 
 template <class T>
-nb::object to_numpy(std::vector<T>&& v, std::vector<size_t> shape) {
-  auto* held = new std::vector<T>(std::move(v));
+nb::object to_numpy(Vec<T>&& v, std::vector<size_t> shape) {
+  auto* held = new Vec<T>(std::move(v));
   if (held->empty()) held->reserve(1);
-  nb::capsule owner(held, [](void* q) noexcept { delete static_cast<std::vector<T>*>(q); });
+  nb::capsule owner(held, [](void* q) noexcept { delete static_cast<Vec<T>*>(q); });
   return nb::cast(nb::ndarray<nb::numpy, T>(held->data(), shape.size(), shape.data(), owner));
 }
 
@@ -53,24 +55,33 @@ struct Output {
   bool collapsed = false;
   int exponent = 0;
   int64_t extra = 0;
+  std::vector<std::pair<std::string, double>> stages;  // (stage, seconds) in build order
+  std::chrono::steady_clock::time_point mark = std::chrono::steady_clock::now();
+  void lap(const char* stage) {
+    const auto now = std::chrono::steady_clock::now();
+    stages.emplace_back(stage, std::chrono::duration<double>(now - mark).count());
+    mark = now;
+  }
 };
 
 // The shared end of every builder: canonical numbering, exact boxes, then the collapse.
-void finish(Output& out, const Hierarchy& h, const std::vector<i32>& left, const std::vector<i32>& right, i32 root,
+void finish(Output& out, const Hierarchy& h, const Vec<i32>& left, const Vec<i32>& right, i32 root,
             const Boxes& boxes, const Leaves& leaves) {
-  std::vector<i32> leaf_prim(left.size(), -1);
-  for (int64_t k = 0; k < h.n; ++k) leaf_prim[h.n - 1 + k] = h.order[k];
-  out.binary = canonical_binary(left, right, leaf_prim, root, boxes);
+  out.binary = canonical_binary(left, right, h.order, root, boxes);
   out.exponent = h.exponent;
+  out.lap("canonical");
   if (leaves.collapses) {
     out.final = collapse(out.binary, h.scale, leaves.c_t, leaves.c_i, leaves.max_leaf);
     out.collapsed = true;
+    out.lap("collapse");
   }
 }
 
 nb::tuple result(Output&& out) {
   nb::object final = out.collapsed ? nb::object(arrays(std::move(out.final))) : nb::none();
-  return nb::make_tuple(arrays(std::move(out.binary)), final, out.exponent, out.extra);
+  nb::dict stages;
+  for (const auto& [stage, seconds] : out.stages) stages[stage.c_str()] = seconds;
+  return nb::make_tuple(arrays(std::move(out.binary)), final, out.exponent, out.extra, stages);
 }
 
 Boxes view(const BoxArray& b) {
@@ -83,7 +94,8 @@ nb::tuple build_lbvh(BoxArray b, int morton_bits, Leaves leaves) {
   Output out;
   {
     nb::gil_scoped_release unlocked;
-    Hierarchy h = radix_hierarchy(boxes, morton_bits);
+    Hierarchy h = radix_hierarchy(boxes, morton_bits, out.stages);
+    out.mark = std::chrono::steady_clock::now();
     finish(out, h, h.left, h.right, 0, boxes, leaves);
   }
   return result(std::move(out));
@@ -94,8 +106,10 @@ nb::tuple build_hlbvh(BoxArray b, int morton_bits, int top_bits, Leaves leaves) 
   Output out;
   {
     nb::gil_scoped_release unlocked;
-    Hierarchy h = radix_hierarchy(boxes, morton_bits);
+    Hierarchy h = radix_hierarchy(boxes, morton_bits, out.stages);
+    out.mark = std::chrono::steady_clock::now();
     HlbvhTree t = hlbvh(h, top_bits, morton_bits);
+    out.lap("binned SAH top");
     out.extra = t.clusters;
     finish(out, h, t.left, t.right, t.root, boxes, leaves);
   }
@@ -107,8 +121,10 @@ nb::tuple build_atrbvh(BoxArray b, int morton_bits, int treelet_size, int passes
   Output out;
   {
     nb::gil_scoped_release unlocked;
-    Hierarchy h = radix_hierarchy(boxes, morton_bits);
+    Hierarchy h = radix_hierarchy(boxes, morton_bits, out.stages);
+    out.mark = std::chrono::steady_clock::now();
     AtrbvhTree t = atrbvh(h, treelet_size, passes, leaves.c_t, leaves.c_i);
+    out.lap("treelet restructuring");
     out.extra = t.restructured;
     finish(out, h, t.left, t.right, 0, boxes, leaves);
   }
