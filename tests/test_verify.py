@@ -175,3 +175,20 @@ def test_the_python_writer_refuses_and_leaves_no_file(tmp_path, run):
             w.iteration(nn=np.array([1, 0, 3, 2]))
             w.iteration(nn=np.array([1, 0]), clusters=np.array([0, 1]))
     assert not list(tmp_path.iterdir())
+
+
+def test_level_4_ends_with_a_fresh_reference_run(run, tmp_path):
+    """Everything recomputed holds, but the file is not what the reference records: ploc compare's walk says where."""
+    trace, _ = run
+    odd = rewritten(trace, tmp_path / "digest.trace", meta={"digest": "0" * 64})
+    done = ploc("verify", odd, "builtin:teaching", "--json")
+    report = json.loads(done.stdout)
+    assert done.returncode == 1 and [r["status"] for r in report["levels"]] == ["pass", "pass", "pass", "fail"]
+    v = report["violation"]
+    assert v["rule"] == "reference.identical" and v["array"] == "meta/digest" and "first divergence" in v["message"]
+
+
+def test_the_cpp_writers_array_table_is_generated_from_the_schema():
+    from ploc.reference.io.writers.generate import CPP_HEADER, cpp_header
+
+    assert CPP_HEADER.read_text() == cpp_header(), "run: python -m ploc.reference.io.writers.generate (or make schemas)"

@@ -212,3 +212,22 @@ def test_the_debug_your_own_ploc_page_shows_real_output(runs, scene_file):
             assert got == want, f"$ {command}\n--- the page shows:\n{want}\n--- the run prints:\n{got}"
             checked += 1
     assert checked >= 6
+
+
+def test_the_rust_writers_trace_reads_back_and_verifies(tmp_path):
+    """viz/egui/examples/write_trace.rs (built with the debugger's tests) writes a four-box run."""
+    from ploc.reference.cli.debug import debugger_binary
+    from ploc.reference.spec.errors import PlocError
+
+    try:
+        example = debugger_binary(build=False).parent / "examples" / "write_trace"
+    except PlocError as e:
+        pytest.fail(f"{e}: `make test` builds it (viz/egui/build.mk)")
+    if not example.exists():
+        pytest.fail(f"{example} is missing: `make egui-test` builds the examples (cargo build --all-targets)")
+    out = tmp_path / "rust.trace"
+    subprocess.run([str(example), str(out)], check=True, timeout=60)
+    t = read_trace_data(out)
+    assert t.execution == "write_trace.rs" and t.iterations == 2 and t["iterations/nn"].tolist() == [1, 0, 3, 2, 1, 0]
+    report = verify(t)
+    assert report.violation is None and report.claimed == 3 and report.levels[3].status == "partial"  # no Morton codes

@@ -132,8 +132,11 @@ class Report:
             if v.array:
                 out.append(f"  array: {v.array}")
         else:
-            out.append(f"{self.trace}: conforms to level {self.reached} ({LEVELS[self.reached]})"
-                       if self.reached else f"{self.trace}: no level could be checked")
+            shown = min(self.reached, self.need)
+            partial = any(self.levels[k].status in ("partial", "absent") for k in self.levels if k <= shown)
+            out.append(f"{self.trace}: conforms to level {shown} ({LEVELS[shown]})"
+                       + (", as far as the trace holds (see 'not checked')" if partial else "")
+                       if shown else f"{self.trace}: no level could be checked")
         for k in sorted(self.levels):
             r = self.levels[k]
             text = f"  level {k} {r.status}"
