@@ -47,9 +47,11 @@ def _obj_with(line: str) -> str:
     return obj_text() + line + "\n"
 
 
-def _continued(corners: int) -> str:
-    """One face of `corners` corners, one corner per continued line (a 1 MB statement at 200000)."""
-    return "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3" + "".join(f" \\\n{1 + k % 3}" for k in range(corners - 3)) + "\n"
+def _continued(lines: int, per_line: int = 50) -> str:
+    """One face continued over `lines` lines of `per_line` corners each (100 bytes a line): joining
+    them by repeated concatenation would copy the statement once per line, quadratic in its size."""
+    line = " 1 2" * (per_line // 2)
+    return "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3" + f"{line} \\\n" * lines + "1 2 3\n"
 
 
 OBJ = [
@@ -60,10 +62,9 @@ OBJ = [
          ("line 4", "longer than the limit", "PLOC_MAX_LINE_BYTES"), max_mb=8),
     _bad("obj-vertex-limit", "scene:obj", "verts.obj", "v 1 2 3\n" * 1_000_000 + "f 1 2 3\n",
          ("vertex count 1001", "PLOC_MAX_VERTICES"), env={"PLOC_MAX_VERTICES": "1000"}, max_mb=8),
-    _good("obj-continuation-200k-corners", "scene:obj", "cont.obj", _continued(150_000), 149_998, max_mb=96,
-          max_seconds=30),
-    _bad("obj-continuation-past-the-limit", "scene:obj", "cont.obj", _continued(400_000),
-         ("line 4", "longer than the limit"), max_mb=16),
+    _good("obj-continuation-1000-lines", "scene:obj", "cont.obj", _continued(1000), 50_004),
+    _bad("obj-continuation-past-the-limit", "scene:obj", "cont.obj", _continued(12_000, 100),
+         ("line 4", "longer than the limit"), max_mb=16, max_seconds=5),
     _good("obj-mtllib-never-opened", "scene:obj", "m.obj", "mtllib /dev/zero\nusemtl x\n" + obj_text(), 3),
     _good("obj-float32-max", "scene:obj", "max.obj", obj_text().replace("v 1 0 0", "v 3.4028234e38 0 0", 1), 3),
     _bad("obj-beyond-float32", "scene:obj", "over.obj", obj_text().replace("v 1 0 0", "v 3.5e38 0 0", 1),
@@ -268,6 +269,8 @@ GLTF = [
     _bad("gltf-scale-overflows", "scene:gltf", "s.gltf", _embedded(lambda d, data: d["nodes"][0].update(scale=[1e39, 1e39, 1e39])),
          ("overflows float32",)),
     _bad("gltf-glb-renamed", "scene:gltf", "model.gltf", encoders.glb_bytes(), ("not a glTF file",)),
+    Case("gltf-output-onto-its-buffer", "output", lambda f: _gltf_files()(f)[:2] + ["--out", str(f / "mesh.bin")],
+         words=("mesh.bin", "is an input of this command"), outputs=("mesh.bin", "scene.gltf")),
 ]
 
 
