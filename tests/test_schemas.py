@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import zipfile
 from pathlib import Path
@@ -61,6 +62,23 @@ BAD = [("radius", 0), ("radius", -3), ("radius", True), ("radius", "3"), ("radiu
 RULE = {"morton_axes": "nonflat", "morton_extended": True}
 
 
+def edge_values(field: schema.Field) -> list:
+    """Bad values of any field, from its row: one past each end of a range, a value of another type."""
+    kind = field.kind
+    if kind in ("int", "leaves"):
+        return [field.minimum - 1, field.maximum + 1, "x"]
+    if kind == "choice":
+        return [max(field.choices) + 1, str(field.choices[0])]
+    if kind == "enum":
+        return [field.choices[0].upper() + "?", 0]
+    if kind == "float32":
+        return [-1.0, 0.0, "1"]
+    return [1, "true"]  # bool
+
+
+BAD += [(f.name, value) for f in schema.FIELDS for value in edge_values(f)]
+
+
 def python_refusal(values: dict) -> str:
     with pytest.raises(ConfigError) as refused:
         Config(**values)
@@ -71,7 +89,6 @@ def test_every_bad_value_is_refused_with_the_tables_words():
     for name, value in BAD:
         assert python_refusal({name: value}) == schema.BY_NAME[name].refusal(value)
     assert python_refusal(RULE) == schema.RULES[0].message
-    assert all(any(name == field.name for name, _ in BAD) for field in schema.FIELDS), "a bad value for every field"
 
 
 def test_the_native_module_refuses_them_with_the_same_words():
@@ -176,3 +193,21 @@ def test_both_readers_refuse_a_member_past_the_ratio_limit(tmp_path, monkeypatch
     assert done.returncode == 2 and python in done.stderr, f"Rust: {done.stderr!r}\nPython: {python!r}"
     monkeypatch.delenv(MAX_RATIO.name)
     assert load_trace(path).primitives == 40, "at the default limit an honest member reads"
+
+
+def test_the_trace_format_page_lists_the_tables_arrays():
+    """docs/trace-format.md describes every array of the table, with its dtype and shape, and no other."""
+    import numpy as np
+
+    from ploc.reference.spec.schema import trace as arrays
+
+    page = (ROOT / "docs/trace-format.md").read_text()
+    section = page.split("## Arrays", 1)[1].split("\n## ", 1)[0]
+    listed = {}
+    for row in re.findall(r"^\| (`[^|]+`) \| (\w+) \| (\([^)]*\)) \|", section, re.M):
+        for name in re.findall(r"`([\w/]+)`", row[0]):
+            listed[name] = (row[1], row[2])
+    for a in arrays.ARRAYS:
+        shape = "(" + ", ".join(map(str, a.shape)) + ("," if len(a.shape) == 1 else "") + ")"
+        assert listed.get(a.name) == (np.dtype(a.dtype).name, shape), f"docs/trace-format.md on {a.name}"
+    assert set(listed) == set(arrays.BY_NAME), f"arrays the page lists that the table lacks: {set(listed) - set(arrays.BY_NAME)}"
