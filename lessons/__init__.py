@@ -114,6 +114,13 @@ def load_code(number: int):
     return importlib.import_module(f"{get(number).package}.code")
 
 
-def run_code(number: int) -> None:
-    """Run a lesson's code.py as a script (`ploc lesson run N`)."""
-    runpy.run_path(str(get(number).code), run_name="__main__")
+def run_code(number: int, argv: list[str] | tuple = ()) -> None:
+    """Run a lesson's code.py as a script (`ploc lesson run N [ARG ...]`), `argv` as its arguments."""
+    import sys
+
+    code = str(get(number).code)
+    saved, sys.argv = sys.argv, [code, *argv]
+    try:
+        runpy.run_path(code, run_name="__main__")
+    finally:
+        sys.argv = saved

@@ -118,11 +118,70 @@ assert key_hex(OVERLAP[0]) == "0x1fc00000_ffffffff", "bits(1.0) = 0x3f800000; <<
 # ---------------------------------------------------------------------------------------------
 # The lessons' code and pages
 
+@functools.lru_cache(maxsize=None)
+def lesson_output(number: int, *args: str) -> str:
+    """What `ploc lesson run N [ARG]` prints, run once per test process (in a folder of its own:
+    lesson 8 leaves its traces where it runs)."""
+    import contextlib
+    import io
+    import os
+    import tempfile
+
+    buffer, here = io.StringIO(), os.getcwd()
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            os.chdir(tmp)
+            with contextlib.redirect_stdout(buffer):
+                assert ploc(["lesson", "run", str(number), *args]) == 0
+        finally:
+            os.chdir(here)
+    return buffer.getvalue()
+
+
 @pytest.mark.parametrize("number", [x.number for x in LESSONS])
-def test_lesson_code_runs(number, capsys):
-    assert ploc(["lesson", "run", str(number)]) == 0
-    out = capsys.readouterr().out
+def test_lesson_code_runs(number):
+    out = lesson_output(number)
     assert len(out.splitlines()) >= 3, f"lesson {number} printed almost nothing:\n{out}"
+
+
+NUMBER = re.compile(r"(?<![\w.^/-])\d[\d,]*(?:\.\d+)?(?:e[+-]?\d+)?(?![\w^])")
+
+
+def prose_numbers(text: str) -> list[str]:
+    """The numbers a page states in its prose: not in code, comments, links, headings or citations."""
+    text = re.sub(r"```.*?```", "", text, flags=re.S)
+    text = re.sub(r"<!--.*?-->", "", text, flags=re.S)
+    text = re.sub(r"`[^`]*`|\]\([^)]*\)|!\[[^\]]*\]|^#.*$", "", text, flags=re.M)
+    text = re.sub(r"\b(?:lessons?|Lessons?|HPG|IRT|TVCG|EGSR|HPG|SIGGRAPH|§)\s+\d+(?:\s*(?:and|,|to)\s*\d+)*", "", text)
+    numbers = [n.replace(",", "").rstrip(".") for n in NUMBER.findall(text)]
+    # Counting words and years are not measurements: small integers, and 19xx / 20xx.
+    return [n for n in numbers if ("." in n or "e" in n or int(n) > 10) and not re.fullmatch(r"(19|20)\d\d", n)]
+
+
+# Numbers the prose states as facts of a format or of float32, not as measurements of the code.
+CONSTANTS = {"63": "63-bit Morton codes", "64": "64-bit keys and words", "4.3": "GLSL 4.3", "3.4e38": "float32's largest",
+             "126": "the frame exponent's clamp", "8.5e37": "2^126", "5e77": "the area of a box of side 3e38",
+             "1e-60": "the area of a box of side 1e-30"}
+
+
+def tokens(text: str) -> set[str]:
+    return {n.replace(",", "").rstrip(".") for n in NUMBER.findall(text)}
+
+
+@pytest.mark.parametrize("lesson", LESSONS[:10], ids=lambda x: x.name)
+def test_every_number_in_a_lessons_prose_is_what_its_code_prints(lesson):
+    """A number the prose states is one the lesson's code prints (`ploc lesson run N`, and the
+    `ploc lesson run N ARG` commands the page names), or a parameter written in its code."""
+    page = lesson.page.read_text()
+    printed = tokens(lesson_output(lesson.number))
+    for args in re.findall(rf"ploc lesson run {lesson.number} ([\w:=.,-]+)", page):
+        printed |= tokens(lesson_output(lesson.number, args))
+    written = tokens(lesson.code.read_text() + included_text(page))
+    if lesson.exercise and (lesson.folder / "checks.py").is_file():
+        written |= tokens((lesson.folder / "checks.py").read_text() + lesson.template.read_text())
+    missing = [n for n in prose_numbers(page) if n not in printed and n not in written and n not in CONSTANTS]
+    assert not missing, (f"{lesson.page.relative_to(LESSONS_ROOT)} states {missing}, which its code does not print "
+                         f"(`ploc lesson run {lesson.number}`) nor set")
 
 
 @pytest.mark.parametrize("lesson", LESSONS, ids=lambda x: x.name)
@@ -600,9 +659,12 @@ def test_claims_of_lesson_3():
     assert any(a < b for a, b in zip(sah, sah[1:])), f"room SAH monotone after all: {sah}"
     work = [row["evaluations"] for row in room]
     assert all(b > a for a, b in zip(work, work[1:]))
-    # "The iterations rise with r": fewer mutual pairs per iteration in a wider window.
-    for rows in (room, code.measure("builtin:airplane", (1, 50), repeats=1)):
-        assert rows[0]["iterations"] < rows[-1]["iterations"], [r["iterations"] for r in rows]
+    # "The iterations tend to rise with r, but not step by step": the page's numbers, from the runs.
+    iterations = {r: row["iterations"] for r, row in zip(radii, room)}
+    assert (iterations[1], iterations[25]) == (26, 40) and iterations[50] == 37 < iterations[25]
+    assert code.measure("builtin:room", (100,), repeats=1)[0]["iterations"] == 42
+    plane = {r: row["iterations"] for r, row in zip((1, 50), code.measure("builtin:airplane", (1, 50), repeats=1))}
+    assert plane == {1: 21, 50: 32}
 
 
 def test_claims_of_lesson_4():
@@ -615,6 +677,8 @@ def test_claims_of_lesson_4():
     assert it["nn"].tolist() == nns
     assert it["new_node"][3] == first_id and it["next_position"][4] == -1
     assert np.flatnonzero(it["new_node"] >= 0).tolist() == lower
+    # The second part of the output builds at another radius, and says so.
+    assert "at the default radius r = 14 with adaptive leaves (not the r = 3 above)" in lesson_output(4)
 
 
 def test_claims_of_lesson_5():
@@ -632,6 +696,8 @@ def test_claims_of_lesson_5():
     assert c["collapsible"][leaf] and not c["collapsible"][kept]
     for v in (leaf, kept):
         assert abs(c["cost_leaf"][v] / c["cost_interior"][v] - 1) < 0.02
+    # The fixed policy: collapsible by size, whatever the costs; C(v) is then the (dearer) leaf cost.
+    assert code.dearer_leaves("builtin:teaching", "4") == (26, 9)
 
 
 def test_claims_of_lesson_7():
@@ -675,6 +741,23 @@ def test_claims_of_lesson_9(tmp_path):
 
     with Image.open(path) as im:
         assert im.size[0] > 800 and len(im.convert("RGB").getcolors(1 << 20) or ()) > 50
+
+
+def test_claims_of_lesson_9_on_another_scene():
+    """`ploc lesson run 9 builtin:room`, as the page offers: there the two rankings disagree."""
+    out = lesson_output(9, "builtin:room")
+    assert "builtin:room (4,548 triangles)" in out and out.rstrip().endswith("measured ray cost: False"), out
+
+
+def test_claims_of_lesson_10_side_by_side():
+    """On lesson 9's airplane the builders rank as lesson 9 says: LBVH, then PLOC r = 1, then r = 14
+    near the greedy tree; the heap builds the greedy tree exactly."""
+    out = lesson_output(10)
+    sah = {m[1].split(" (")[0].strip(): float(m[2]) for m in re.finditer(r"^  (.{58}) +(\d+\.\d+) ", out, re.M)}
+    assert sah["LBVH"] > sah["PLOC r = 1"] > sah["PLOC r = 14"] > sah["exact"] >= sah["full sweep SAH"], sah
+    assert sah["PLOC r = 14"] / sah["exact"] < 1.05
+    heap, exact = re.search(r"SAH (\d+\.\d+); the exact greedy builder, SAH (\d+\.\d+)", out).groups()
+    assert heap == exact
 
 
 def test_claims_of_lesson_10(monkeypatch):

@@ -45,13 +45,14 @@ def main() -> None:
     one_iteration(trace, 0, slice(0, 16))
     print("clusters and merges per iteration:", per_iteration(trace))
 
+    print("sequential against vectorized, at the default radius r = 14 with adaptive leaves (not the r = 3 above):")
     for spec in ("builtin:teaching", "builtin:city"):
         runs = {impl: build(load_scene(spec), Config(radius=14, leaves="adaptive"), impl=impl, record=True)
                 for impl in ("sequential", "vectorized")}
         divergence = compare_traces(runs["sequential"].trace, runs["vectorized"].trace)
         assert divergence is None, divergence
         seq, vec = runs["sequential"], runs["vectorized"]
-        print(f"{spec}: sequential and vectorized traces identical over {seq.iterations} iterations "
+        print(f"  {spec}: sequential and vectorized traces identical over {seq.iterations} iterations "
               f"(digest {seq.digest[:12]}); build {seq.build_seconds * 1e3:.0f} ms vs "
               f"{vec.build_seconds * 1e3:.0f} ms, {seq.build_seconds / vec.build_seconds:.0f}x")
 

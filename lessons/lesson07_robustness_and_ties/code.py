@@ -90,6 +90,9 @@ def main() -> None:
         print(f"  {n:6d} {paper:7d} {robust:7d} {np.log2(n):7.0f}")
     for ties in ("paper", "robust"):
         print(f"  iteration 0 of 8 copies, {ties:6s}: nn = {first_iteration(8, ties).tolist()}")
+    stepper = {ties: build(load_scene("builtin:copies:n=12"), Config(ties=ties, radius=2), impl="vectorized").iterations
+               for ties in ("paper", "robust")}
+    print(f"  the steppers' 12 copies, r = 2: paper {stepper['paper']} iterations, robust {stepper['robust']}")
 
 
 if __name__ == "__main__":

@@ -100,9 +100,10 @@ def figures(folder: Path, rows: list[dict] | None = None) -> list[Path]:
     return [path]
 
 
-def main() -> None:
-    rows = trace_trees()
-    print(f"{SCENE}: {WIDTH} x {WIDTH} primary rays from one camera, traversal: {rows[0]['backend']}")
+def main(spec: str = SCENE) -> None:
+    rows = trace_trees(spec)
+    print(f"{spec} ({len(load_scene(spec).primitives):,} triangles): {WIDTH} x {WIDTH} primary rays from one camera, "
+          f"traversal: {rows[0]['backend']}")
     print(f"  {'tree':16s} {'SAH':>7s} {'nodes/ray':>10s} {'tris/ray':>9s} {'3·nodes + 2·tris':>17s}")
     for r in rows:
         print(f"  {r['tree']:16s} {r['sah']:7.2f} {r['visits']:10.2f} {r['tests']:9.2f} {r['measured']:17.2f}")
@@ -110,4 +111,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(*sys.argv[1:2])  # `ploc lesson run 9 SCENE`: another scene

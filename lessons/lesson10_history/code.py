@@ -19,6 +19,7 @@ from ploc.reference import Config, build, load_scene
 from ploc.reference.tools import executions
 
 SCENE = "builtin:random:n=200"  # the heap with brute-force search is O(n^2) per step: small on purpose
+COMPARE_SCENE = "builtin:airplane"  # lesson 9's scene: the builders side by side where rays were traced
 C_T, C_I = 3.0, 2.0
 
 
@@ -72,14 +73,10 @@ BUILDERS = (("exact (Walter et al. 2008's greedy, all pairs)", "exact", Config()
 
 
 # --8<-- [start:compare]
-def compare(spec: str = SCENE) -> list[dict]:
+def compare(spec: str = COMPARE_SCENE) -> list[dict]:
     """Every builder this checkout registers, on one scene: SAH, iterations and time."""
     scene = load_scene(spec)
     rows = []
-    start = time.perf_counter()
-    sah, steps = locally_ordered(scene.boxes)
-    rows.append({"builder": "locally-ordered, heap (Walter et al. 2008; code above)", "sah": sah,
-                 "iterations": steps, "seconds": time.perf_counter() - start})
     for label, impl, config in BUILDERS:
         if impl not in executions.REGISTRY:
             rows.append({"builder": label, "absent": f"not registered here (`{impl}`)"})
@@ -93,8 +90,13 @@ def compare(spec: str = SCENE) -> list[dict]:
 
 
 def main() -> None:
+    scene = load_scene(SCENE)
+    heap, steps = locally_ordered(scene.boxes)
+    exact = build(scene, Config(), impl="exact").sah_cost()
+    print(f"{SCENE}: the heap of Walter et al. (code above) in {steps} steps, SAH {heap:.4f}; the exact "
+          f"greedy builder, SAH {exact:.4f} (the same greedy tree)")
     rows = compare()
-    print(f"{SCENE}: binary trees, SAH with c_T = 3, c_I = 2")
+    print(f"{COMPARE_SCENE}: binary trees, SAH with c_T = 3, c_I = 2")
     print(f"  {'builder':58s} {'SAH':>7s} {'steps':>6s} {'time':>9s}")
     for r in rows:
         if "absent" in r:
@@ -102,9 +104,6 @@ def main() -> None:
             continue
         steps = "-" if r.get("iterations") in (None, 0) else str(r["iterations"])
         print(f"  {r['builder']:58s} {r['sah']:7.2f} {steps:>6s} {r['seconds'] * 1e3:7.1f}ms")
-    heap = rows[0]["sah"]
-    exact = next(r["sah"] for r in rows if r["builder"].startswith("exact"))
-    print(f"the heap and the exact builder agree: SAH {heap:.4f} vs {exact:.4f} (the same greedy tree)")
 
 
 if __name__ == "__main__":

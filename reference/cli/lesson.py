@@ -1,7 +1,7 @@
 """`ploc lesson`: list the lessons, run a lesson's code, check a learner's exercise.
 
     ploc lesson list             the lessons in order, with their exercises
-    ploc lesson run N            run lessons/NN_*/code.py (what the lesson's page shows)
+    ploc lesson run N [ARG]      run lessons/lessonNN_*/code.py (what the lesson's page shows)
     ploc lesson check N FILE     run FILE's function inside the reference pipeline and compare traces
 
 `check` exits 0 when the function gives the reference's answers on every boundary case and the
@@ -42,6 +42,8 @@ def register(sub) -> None:
 
     run = lesson_sub.add_parser("run", help="run a lesson's code.py")
     run.add_argument("number", type=int, help="lesson number (see `ploc lesson list`)")
+    run.add_argument("code_args", nargs="*", metavar="ARG",
+                     help="arguments for the lesson's code, where its page offers them (lesson 9: a scene)")
     run.set_defaults(run=run_code)
 
     check = lesson_sub.add_parser("check", help="check your exercise against the reference, trace against trace")
@@ -54,6 +56,8 @@ def register(sub) -> None:
                             "it as OUT.reference.trace, for ploc view, ploc compare and ploc debug")
     check.add_argument("--figure", metavar="PNG",
                        help="where to draw the first difference (default: a file in the system's temp folder)")
+    check.add_argument("--open", action="store_true",
+                       help="when it differs, open the first difference in ploc view (a window: needs a display)")
     check.add_argument("--time-limit", type=time_limit, default=None, metavar="SECONDS",
                        help=f"the limit on each call of your function (default 2 s; {TIME_LIMIT_RANGE[0]:g} to "
                             f"{TIME_LIMIT_RANGE[1]:g})")
@@ -89,7 +93,7 @@ def run_code(args) -> int:
     from ploc import lessons
 
     lessons.get(args.number)
-    lessons.run_code(args.number)
+    lessons.run_code(args.number, args.code_args)
     return 0
 
 
@@ -111,4 +115,21 @@ def run_check(args) -> int:
         emit_json(result)
     else:
         print(report)
+    if args.open and not result["matches"]:
+        _open_first_difference(result.get("traces") or {})
     return 0 if result["matches"] else 1
+
+
+def _open_first_difference(traces: dict) -> None:
+    """`ploc view` on the saved run, at the first difference where the judge named it."""
+    import shlex
+    import sys
+
+    command = traces.get("open") or (["ploc", "view", traces["yours"]] if traces.get("yours") else None)
+    if not command:
+        print("--open: no trace of the first difference was saved (see the report above)", file=sys.stderr)
+        return
+    print(f"opening: {shlex.join(command)}", file=sys.stderr)
+    from ploc.reference.cli.main import main
+
+    main(command[1:])
