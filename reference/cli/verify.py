@@ -101,10 +101,11 @@ class _progress:
         self.bar = Progress(TextColumn("verifying"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"), TimeElapsedColumn(),
                             console=Console(stderr=True), transient=True)
         self.bar.__enter__()
-        task = self.bar.add_task("verify", total=self.total)
-        return lambda entries: self.bar.advance(task, entries)
+        self.task = self.bar.add_task("verify", total=self.total)
+        return lambda entries: self.bar.advance(self.task, entries)
 
     def __exit__(self, *exc):
         if self.enabled:
+            self.bar.update(self.task, completed=self.total)  # a pass a failed level skips still ends the bar
             self.bar.__exit__(*exc)
         return False
