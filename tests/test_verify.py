@@ -192,3 +192,18 @@ def test_the_cpp_writers_array_table_is_generated_from_the_schema():
     from ploc.reference.io.writers.generate import CPP_HEADER, cpp_header
 
     assert CPP_HEADER.read_text() == cpp_header(), "run: python -m ploc.reference.io.writers.generate (or make schemas)"
+
+
+def test_hostile_counts_and_sizes_are_refused_cheaply(run, tmp_path):
+    trace, _ = run
+    leaves = np.flatnonzero(trace.arrays["bvh/count"] > 0)
+    counts = trace.arrays["bvh/count"].copy()
+    counts[leaves] = trace.primitives  # every leaf claims every primitive: N * B entries if expanded
+    firsts = trace.arrays["bvh/first"].copy()
+    firsts[leaves] = 0
+    data = TraceData(trace.meta, {**trace.arrays, "bvh/count": counts, "bvh/first": firsts}, "hostile")
+    v = verify(data).violation
+    assert v.rule_id == "bvh.primitives" and "primitive entries" in v.message
+    huge = rewritten(trace, tmp_path / "huge.trace", drop=tuple(trace.arrays), meta={"primitives": 10**12})
+    done = ploc("verify", huge)
+    assert done.returncode == 2 and "PLOC_MAX_PRIMITIVES" in done.stderr

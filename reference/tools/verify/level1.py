@@ -44,6 +44,9 @@ def check_level1(t: TraceData, boxes: np.ndarray | None, boxes_from: str, result
                         node=v, values={"first": int(first[v]), "count": int(count[v])}, array=f"bvh/first[{v}]")
     leaves = np.flatnonzero(leaf)
     counts = count[leaves]
+    if int(counts.sum()) != n:  # before expanding the ranges: a hostile count must not cost N * B memory
+        raise Violation("bvh.primitives", f"the leaves hold {int(counts.sum())} primitive entries for {n} primitives",
+                        values={"entries": int(counts.sum()), "primitives": n})
     positions = np.repeat(first[leaves] - np.cumsum(counts) + counts, counts) + np.arange(int(counts.sum()))
     covered = np.bincount(positions, minlength=n)
     bad = covered != 1

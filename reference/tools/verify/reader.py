@@ -13,6 +13,7 @@ import os
 import numpy as np
 
 from ploc.reference.io.archive import read_archive
+from ploc.reference.io.limits import MAX_PRIMITIVES
 from ploc.reference.spec.errors import TraceError
 from ploc.reference.spec.schema import trace as schema
 from ploc.reference.tools.verify.choices import ChoiceError, declared_choices
@@ -32,6 +33,7 @@ def trace_data(meta: dict, arrays: dict[str, np.ndarray], source: str) -> TraceD
     n = meta.get("primitives")
     if type(n) is not int or n < 1:
         fail(f"meta.json 'primitives' is {n!r}, expected a positive integer")
+    MAX_PRIMITIVES.check(n, source, "meta.json primitives")
     try:
         declared_choices(meta)
     except ChoiceError as e:
