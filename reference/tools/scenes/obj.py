@@ -33,7 +33,7 @@ import numpy as np
 
 from ploc.reference.io.limits import MAX_LINE_BYTES, MAX_PRIMITIVES, MAX_VERTICES
 from ploc.reference.spec.errors import SceneError
-from ploc.reference.tools.scenes.text import FLOAT32_MAX, bounded_lines, coordinate, integer, too_long
+from ploc.reference.tools.scenes.text import FLOAT32_MAX, coordinate, integer, too_long
 
 BOM = b"\xef\xbb\xbf"
 
@@ -55,7 +55,7 @@ def read_obj(file: Path, source: str) -> np.ndarray:
         raise SceneError(f"{source}: line {number}: {text}")
 
     with open(file, "rb") as handle:
-        for number, words in _statements(handle, source):
+        for number, statement, words in _statements(handle, source):
             keyword = words[0]
             if keyword == b"v":
                 if len(words) < 4:
@@ -65,7 +65,7 @@ def read_obj(file: Path, source: str) -> np.ndarray:
                     usable = abs(x) <= FLOAT32_MAX and abs(y) <= FLOAT32_MAX and abs(z) <= FLOAT32_MAX
                 except ValueError:
                     usable = False
-                if not usable or b"_" in words[1] or b"_" in words[2] or b"_" in words[3]:
+                if not usable or b"_" in statement:
                     for token in words[1:4]:
                         problem = coordinate(token)[1]
                         if problem:
@@ -81,7 +81,13 @@ def read_obj(file: Path, source: str) -> np.ndarray:
                 triangles += count - 2
                 if triangles > primitive_limit:  # before the indices are parsed or kept
                     MAX_PRIMITIVES.check(triangles, source, "triangle count", SceneError)
-                indices = [_face_index(token, number, seen, vertex_limit, fail) for token in words[1:]]
+                try:  # the common case, plain positive indices; anything else takes the careful path
+                    indices = [int(token) - 1 for token in words[1:]]
+                    plain = b"_" not in statement and min(indices) >= 0 and max(indices) < vertex_limit
+                except ValueError:
+                    plain = False
+                if not plain:
+                    indices = [_face_index(token, number, seen, vertex_limit, fail) for token in words[1:]]
                 largest = max(indices)
                 if largest >= seen:
                     forward.append((number, largest + 1))
@@ -99,10 +105,15 @@ def read_obj(file: Path, source: str) -> np.ndarray:
 
 
 def _statements(handle, source: str):
-    """(first line number, tokens) of each non-empty statement, comments and continuations applied."""
+    """(first line number, statement, tokens) of each non-empty statement, comments and continuations applied."""
     limit = MAX_LINE_BYTES.value
-    parts, length, start = [], 0, 0
-    for number, line in bounded_lines(handle, source):
+    parts, length, start, number = [], 0, 0, 0
+    readline = handle.readline
+    while line := readline(limit + 2):  # text.bounded_lines, inlined: this loop is the reader's time
+        number += 1
+        line = line.rstrip(b"\r\n") if line.endswith(b"\n") else line
+        if len(line) > limit:
+            raise too_long(source, number, limit)
         if number == 1 and line.startswith(BOM):
             line = line[len(BOM):]
         continued = line.endswith(b"\\")
@@ -119,13 +130,15 @@ def _statements(handle, source: str):
             line, parts, length = b" ".join(parts), [], 0
         else:
             start = number
-        words = line.split(b"#", 1)[0].split()
+        statement = line.split(b"#", 1)[0]
+        words = statement.split()
         if words:
-            yield start, words
+            yield start, statement, words
     if parts:
-        words = b" ".join(parts).split(b"#", 1)[0].split()
+        statement = b" ".join(parts).split(b"#", 1)[0]
+        words = statement.split()
         if words:
-            yield start, words
+            yield start, statement, words
 
 
 def _face_index(token: bytes, number: int, seen: int, vertex_limit: int, fail) -> int:
