@@ -321,6 +321,13 @@ def test_a_lessons_stepper_steps_from_disk_with_its_controls_on_screen(site, bro
     assert stepper.locator(".ploc-stepper-label").inner_text() == stepper.locator("img.ploc-current").get_attribute("alt")
     box = stepper.bounding_box()
     assert box["height"] <= 800, f"the stepper is {box['height']:.0f} px tall: its controls leave an 800 px screen"
+    # Full screen: the label sits above the frame (never over the frame's own title), the controls below.
+    stepper.get_by_role("button", name="full screen").click()
+    page.wait_for_function("document.fullscreenElement !== null")
+    label, frame, bar = (stepper.locator(s).bounding_box() for s in (".ploc-stepper-label", "img.ploc-current",
+                                                                      ".ploc-stepper-bar"))
+    assert label["y"] + label["height"] <= frame["y"] + 1 and frame["y"] + frame["height"] <= bar["y"] + 1, (label, frame, bar)
+    assert bar["y"] + bar["height"] <= page.viewport_size["height"] + 1, bar
     page.close()
     assert not problems, "\n".join(problems[:10])
 

@@ -326,11 +326,15 @@ def test_lesson_pages_say_how_to_read_them_on_their_own():
         assert "<!-- standalone -->" in head and f"site/lessons/{lesson.name}.html" in head, lesson.page
 
 
-def test_lesson_list_and_json(capsys):
+def test_lesson_list_and_json(capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "60")  # a narrow terminal: the table wraps, the paths must stay whole
     assert ploc(["lesson", "list"]) == 0
     out = capsys.readouterr().out
     for x in LESSONS:
-        assert x.title[:20] in out
+        assert x.title.split()[0] in out
+        assert f"{x.folder.relative_to(LESSONS_ROOT.parent)}/" in out
+        if x.exercise:
+            assert str(x.template.relative_to(LESSONS_ROOT.parent)) in out
     assert ploc(["lesson", "list", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["lessons"]
     assert [r["number"] for r in rows] == list(range(1, len(LESSONS) + 1)) and len(rows) >= 10

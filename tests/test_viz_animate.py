@@ -75,3 +75,21 @@ def test_a_chosen_cluster_beyond_a_later_array_falls_back_to_the_middle(trace_fi
     code, report = animate(capsys, str(path), "-o", str(tmp_path / "c.gif"), "--views", "window", "--cluster", "15",
                            "--max-frames", "5")
     assert code == 0 and report["frames"] == 5, "slot 15 exists only in the first array of 16 copies"
+
+
+def test_frames_have_legends_large_enough_to_read(monkeypatch):
+    """At the default resolution a legend's text is at least 9 pixels tall (it was about 6)."""
+    from matplotlib.figure import Figure
+
+    from ploc.reference import Config, build, load_scene
+    from ploc.viz import animate as animation
+    from ploc.viz.steps import Step
+
+    trace = build(load_scene("builtin:teaching"), Config(radius=3), impl="vectorized", record=True).trace
+    made = []
+    real = Figure.__init__
+    monkeypatch.setattr(Figure, "__init__", lambda self, *a, **k: (real(self, *a, **k), made.append(self))[0])
+    next(animation.frames(trace, [Step("nearest_neighbours", 0)]))
+    (fig,) = made
+    sizes = [t.get_fontsize() * fig.dpi / 72 for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
+    assert sizes and min(sizes) >= 9, sizes

@@ -192,6 +192,30 @@ def test_the_collapse_view_shades_the_collapsed_subtrees_and_writes_both_costs(t
     assert set(drawn["labelled"].tolist()) == set(interior[c["state"][interior] != 0].tolist())
 
 
+def test_the_collapse_views_cost_labels_are_legible_and_never_overlap(teaching):
+    """At the docs' size (the stepper's figure), every L/I label is at least 7 pt and no two labels'
+    boxes overlap once drawn."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs" / "tools"))
+    import stepper
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = stepper.figure(("collapse",))
+    canvas = FigureCanvasAgg(fig)
+    viewlib.render(fig, teaching, Step("collapse", None), ("collapse",))
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    labels = [t for ax in fig.axes for t in ax.texts if t.get_text().startswith("L ")]
+    assert len(labels) > 20 and min(t.get_fontsize() for t in labels) >= 7
+    boxes = [t.get_bbox_patch().get_window_extent(renderer) for t in labels]
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            overlap = max(0, min(a.x1, b.x1) - max(a.x0, b.x0)) * max(0, min(a.y1, b.y1) - max(a.y0, b.y0))
+            assert overlap <= 4, (a, b)
+
+
 def test_ploc_view_draws_the_new_views_from_the_command_line(teaching, tmp_path, capsys):
     from ploc.reference.cli.main import main
 

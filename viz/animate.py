@@ -41,12 +41,17 @@ def frame_steps(trace, max_frames: int | None = None, detail: int | None = None)
     return [everything[i] for i in picks]
 
 
+TEXT_SCALE = 0.7  # at the default 80 dpi a 6.5 pt legend is then 10 pixels tall, not 7
+
+
 def frames(trace, step_list, views=viewlib.DEFAULT_VIEWS, dpi: int = 80, figsize=None, **options):
     """Yield one RGB frame (H, W, 3) uint8 per step, every frame the same size."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=figsize or viewlib.figure_size(len(views), views), dpi=dpi)
+    width, height = figsize or viewlib.figure_size(len(views), views)
+    # Fewer inches at a higher dpi: the same pixels, with text (legends above all) large enough to read.
+    fig = Figure(figsize=(width * TEXT_SCALE, height * TEXT_SCALE), dpi=dpi / TEXT_SCALE)
     canvas = FigureCanvasAgg(fig)
     for step in step_list:
         viewlib.render(fig, trace, step, views, reuse_layout=True, **options)

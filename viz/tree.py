@@ -176,6 +176,43 @@ def draw_tree(ax, trace, step_or_iteration=0, heights: str = "iteration") -> dic
     return {"view": "tree", "step": str(step), "built": built, "new": new, "roots": roots, "heights": heights}
 
 
+COST_FONT = 7.0  # points: the L/I labels of the collapse view
+# Where a node's label may go, in points from the node, best first: above, below, then a little aside.
+LABEL_SPOTS = ((0, 4), (0, -5), (13, 4), (-13, 4), (13, -5), (-13, -5), (24, 4), (-24, 4))
+
+
+def _cost_label_spots(ax, t, y, labelled) -> dict[int, tuple[float, float]]:
+    """An offset for each node's two-line label: the first spot of LABEL_SPOTS that overlaps no
+    label placed before it, covers no node and stays inside the axes (else the spot that overlaps
+    least), judged in points on the axes' size; the highest nodes choose first."""
+    bbox = ax.get_position().transformed(ax.figure.transFigure)  # pixels at the figure's dpi
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    per_point = ax.figure.dpi / 72.0
+    width, height = bbox.width / per_point, bbox.height / per_point
+    sx, sy = width / (x1 - x0), height / (y1 - y0)  # points per data unit
+    w, h = COST_FONT * 0.6 * 7 + 2, COST_FONT * 2.0 + 2  # "L 0.0523" over "I 0.0648", with the box's pad
+    dots = [((float(t.x[v]) - x0) * sx, (float(y[v]) - y0) * sy) for v in range(len(t.x))]
+    placed: list[tuple[float, float, float, float]] = []
+    spots = {}
+
+    def clash(box) -> float:
+        a0, b0, a1, b1 = box
+        area = sum(max(0.0, min(a1, c1) - max(a0, c0)) * max(0.0, min(b1, d1) - max(b0, d0))
+                   for c0, d0, c1, d1 in placed)
+        area += sum(25.0 for px, py in dots if a0 < px < a1 and b0 < py < b1)
+        outside = max(0.0, -a0) + max(0.0, a1 - width) + max(0.0, -b0) + max(0.0, b1 - height)
+        return area + 50.0 * outside
+
+    for v in sorted((int(v) for v in labelled), key=lambda v: (-float(y[v]), float(t.x[v]))):
+        px, py = (float(t.x[v]) - x0) * sx, (float(y[v]) - y0) * sy
+        boxes = [((px + dx - w / 2, py + dy, px + dx + w / 2, py + dy + h) if dy > 0 else
+                  (px + dx - w / 2, py + dy - h, px + dx + w / 2, py + dy), (dx, dy)) for dx, dy in LABEL_SPOTS]
+        box, spot = next(((b, s) for b, s in boxes if clash(b) == 0.0), min(boxes, key=lambda bs: clash(bs[0])))
+        placed.append(box)
+        spots[v] = spot
+    return spots
+
+
 def draw_collapse(ax, trace, step_or_iteration=COLLAPSE, costs: bool | None = None) -> dict:
     """The binary tree with its collapse: shaded subtrees become leaves, both costs at each node.
     Returns {"view", "step", "leaves", "shaded", "interior", "invalid", "labelled"}: `shaded` the
@@ -218,24 +255,18 @@ def draw_collapse(ax, trace, step_or_iteration=COLLAPSE, costs: bool | None = No
     root_area = float(c["area"][0]) or 1.0
     write = n <= COSTS_LIMIT if costs is None else costs
     labelled = inner[state[inner] != 0] if write else np.zeros(0, np.int64)
-    below = set()  # a label that would touch its left neighbour's (same height, < 2.5 columns apart) goes under
-    for height in np.unique(y[labelled]):
-        row = labelled[y[labelled] == height]
-        row = row[np.argsort(t.x[row])]
-        for left_v, v in zip(row[:-1], row[1:]):
-            if t.x[v] - t.x[left_v] < 2.5 and left_v not in below:
-                below.add(int(v))
+    _frame(ax, t, y, "iteration", float(t.made.max() + 1))
+    spots = _cost_label_spots(ax, t, y, labelled)
     for v in labelled:
         leaf_cost = float(c["cost_leaf"][v]) / root_area
         inner_cost = float(c["cost_interior"][v]) / root_area
         leaf_wins = state[v] == 2
-        under = int(v) in below
-        ax.annotate(f"L {leaf_cost:.3g}\nI {inner_cost:.3g}", (t.x[v], y[v]), xytext=(0, -5 if under else 4),
-                    textcoords="offset points", ha="center", va="top" if under else "bottom", fontsize=5.6,
-                    linespacing=1.0, zorder=5,
+        dx, dy = spots[int(v)]
+        ax.annotate(f"L {leaf_cost:.3g}\nI {inner_cost:.3g}", (t.x[v], y[v]), xytext=(dx, dy),
+                    textcoords="offset points", ha="center", va="bottom" if dy > 0 else "top",
+                    fontsize=COST_FONT, linespacing=1.0, zorder=5,
                     color=style.LEAF if leaf_wins else style.INTERIOR,
-                    bbox=dict(boxstyle="round,pad=0.12", facecolor="white", edgecolor="none", alpha=0.8))
-    _frame(ax, t, y, "iteration", float(t.made.max() + 1))
+                    bbox=dict(boxstyle="round,pad=0.12", facecolor="white", edgecolor="none", alpha=0.85))
     counts = {name: int((state[inner] == value).sum()) for value, name in ((2, "leaves"), (1, "interior"),
                                                                          (0, "invalid"))}
     bvh_leaves = int((trace.bvh().left < 0).sum())

@@ -42,8 +42,12 @@ class Frame:
     options: dict = field(default_factory=dict)
 
 
+TALL_VIEWS = {("collapse",): 1.5}  # the collapse tree alone: its two-line cost labels need the height
+
+
 def figure(views, scale: float = TEXT_SCALE) -> Figure:
     width, height = viewlib.figure_size(len(views), views)
+    height *= TALL_VIEWS.get(tuple(views), 1.0)
     return Figure(figsize=(width * scale, height * scale), dpi=RESOLUTION / scale)
 
 
@@ -78,9 +82,31 @@ def write(out: Path, name: str, frames: list[Frame], fps: float = 1.5, caption: 
     for n, f in enumerate(frames):
         viewlib.render(fig, f.trace, f.step, f.views, reuse_layout=True, **f.options)
         written.append(save_png(fig, folder / f"{n:03d}.png"))
-    for stale in sorted(folder.glob("*.png"))[len(frames):]:  # a shorter stepper than the last build's
+    return written + _show(out, name, [f.label for f in frames], len(frames), fps, caption)
+
+
+def write_images(out: Path, name: str, images: list, fps: float = 1.5, caption: str = "") -> list[Path]:
+    """A stepper of frames drawn elsewhere (the 3D ones, by ploc.viz.stepper3d): (label, RGB array)
+    pairs, saved as PNGs into out/steppers/NAME/ with the same three ways to show them."""
+    from PIL import Image
+
+    folder = out / "steppers" / name
+    written = []
+    for n, (_, image) in enumerate(images):
+        small = Image.fromarray(image).quantize(colors=256, method=Image.Quantize.FASTOCTREE,
+                                                dither=Image.Dither.NONE)
+        with atomic_path(folder / f"{n:03d}.png") as tmp:
+            small.save(tmp, format="PNG", compress_level=7)
+        written.append(folder / f"{n:03d}.png")
+    return written + _show(out, name, [label for label, _ in images], len(images), fps, caption)
+
+
+def _show(out: Path, name: str, labels: list[str], count: int, fps: float, caption: str) -> list[Path]:
+    """The snippets and the page of stepper NAME, and no frame left from a longer one."""
+    folder = out / "steppers" / name
+    written = []
+    for stale in sorted(folder.glob("*.png"))[count:]:  # a shorter stepper than the last build's
         stale.unlink()
-    labels = [f.label for f in frames]
     for suffix, prefix in ((".txt", "../generated/steppers/"), (".top.txt", "generated/steppers/")):
         path = out / "steppers" / f"{name}{suffix}"
         with atomic_path(path) as tmp:

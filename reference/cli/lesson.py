@@ -79,12 +79,16 @@ def run_list(args) -> int:
 
     table = Table(title="PLOC Lab lessons")
     for column in ("#", "lesson", "exercise"):
-        table.add_column(column, overflow="fold")  # paths wrap, never cut
+        table.add_column(column)
     for row in rows:
         ex = row["exercise"]
-        table.add_row(str(row["number"]), f"{row['title']}\n[dim]{row['folder']}[/dim]",
-                      "-" if ex is None else f"{ex['function']}(): {ex['summary']}\n[dim]{ex['template']}[/dim]")
+        table.add_row(str(row["number"]), row["title"], "-" if ex is None else f"{ex['function']}(): {ex['summary']}")
     Console().print(table)
+    # The paths on lines of their own, never wrapped or cut by the table: a learner copies them.
+    print("files (the page lesson.md and code.py in each folder; the template to copy for the exercise):")
+    for row in rows:
+        ex = row["exercise"]
+        print(f"  {row['number']:2d}  {row['folder']}/" + ("" if ex is None else f"   exercise: {ex['template']}"))
     print("run a lesson's code: ploc lesson run N;  check your exercise: ploc lesson check N FILE")
     return 0
 
