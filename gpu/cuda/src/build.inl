@@ -17,7 +17,10 @@
 #include "ploc/device/collapse.h"
 #include "ploc/device/context.h"
 #include "ploc/device/morton_codes.h"
+// The passes only one backend has: CUDA's device-side iteration loop; the native AVX-512 input
+// check and 30-bit Morton codes (each backend's check_boxes gives the same summary).
 #if PLOC_CUDA
+#include "ploc/device/input_check.h"
 #include "ploc/device/iterate_cuda.cuh"
 #else
 #include "ploc/native/input_check.h"
@@ -25,39 +28,11 @@
 #endif
 
 PLOC_NAMESPACE_BEGIN
+using namespace detail;  // the passes (include/ploc/device, block, native)
 namespace {
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
-
-// One pass over the input: the first primitive reference/spec/scene.py would reject (or n),
-// and the largest coordinate magnitude (the normalised frame's E).
-struct InputSummary {
-  int64_t first_bad;
-  float largest;
-};
-struct SummariseBox {
-  const float* boxes;
-  int64_t n;
-  PLOC_HD InputSummary operator()(int64_t i) const {
-    const float* b = boxes + 6 * i;
-    float largest = 0.0f;
-    bool bad = false;
-    for (int k = 0; k < 6; ++k) {
-      bad = bad || !isfinite(b[k]) || (b[k] == 0.0f && signbit(b[k]));
-      const float a = fabsf(b[k]);
-      largest = a > largest ? a : largest;
-    }
-    for (int k = 0; k < 3; ++k) bad = bad || b[k] > b[3 + k];
-    return InputSummary{bad ? i : n, largest};
-  }
-};
-struct CombineSummaries {
-  PLOC_HD InputSummary operator()(const InputSummary& a, const InputSummary& b) const {
-    return InputSummary{a.first_bad < b.first_bad ? a.first_bad : b.first_bad,
-                        a.largest > b.largest ? a.largest : b.largest};
-  }
-};
 
 std::string describe_bad_primitive(const float* b, int64_t i) {
   static const char* axes = "xyz";
@@ -81,18 +56,7 @@ std::string describe_bad_primitive(const float* b, int64_t i) {
   return m.str();
 }
 
-Context& context() {
-#if PLOC_CUDA
-  // One stream and pool user per host thread; created on first use, so a machine without a
-  // device fails here with a DeviceError that says so.
-  static thread_local std::unique_ptr<Context> ctx;
-  if (!ctx) ctx = std::make_unique<Context>();
-  return *ctx;
-#else
-  static thread_local Context ctx;
-  return ctx;
-#endif
-}
+Context& context() { return Context::for_this_thread(); }
 
 // The whole build from boxes already in the backend's memory; the trees end on the host unless
 // `keep_on_device`, which the benchmark uses to time the device work alone.
@@ -191,32 +155,23 @@ void check_count(size_t n) {
 float check_input(Context& ctx, const float* device_boxes, const float* host_boxes, size_t n) {
   check_count(n);
   const int64_t count = static_cast<int64_t>(n);
-#if PLOC_CUDA
-  const InputSummary summary = thrust::transform_reduce(
-      ctx.exec(), thrust::counting_iterator<int64_t>(0), thrust::counting_iterator<int64_t>(count),
-      SummariseBox{device_boxes, count}, InputSummary{count, 0.0f}, CombineSummaries{});
-  ctx.launched("boxes: input check");
-#else  // the same summary from vectorised loops (native/input_check.h)
-  const BoxCheck checked = check_boxes(ctx, device_boxes, count);
-  const InputSummary summary{checked.first_bad, checked.largest};
-#endif
+  const BoxCheck summary = check_boxes(ctx, device_boxes, count);
   if (summary.first_bad < count)
     throw std::invalid_argument(describe_bad_primitive(host_boxes + 6 * summary.first_bad, summary.first_bad));
   return summary.largest;
 }
 
-// The input in the backend's memory: a device copy on CUDA, the caller's array itself natively.
+// The input in the backend's memory: the caller's array itself where the backend reads host
+// memory (native), else a device copy (CUDA).
 struct Input {
   const float* boxes;
-#if PLOC_CUDA
   DeviceArray<float> copy;
-  Input(Context& ctx, const float* host, size_t n) : copy(6 * n, ctx, "input boxes") {
+  Input(Context& ctx, const float* host, size_t n) : boxes(host) {
+    if (Context::kHostMemory) return;
+    copy = DeviceArray<float>(6 * n, ctx, "input boxes");
     upload(ctx, copy.data(), host, 6 * n);
     boxes = copy.data();
   }
-#else
-  Input(Context&, const float* host, size_t) : boxes(host) {}
-#endif
 };
 
 int32_t clamped_radius(const Config& config, size_t n) {
@@ -271,9 +226,7 @@ BuildOutput build_full(const float* boxes, size_t n, const Config& config, const
     run(ctx, input.boxes, static_cast<int32_t>(n), largest, run_config, policy, trace, progress, &out);
   }
   out.peak_device_bytes = ctx.peak_bytes;
-#if !PLOC_CUDA
-  BlockCache::instance().keep_for(ctx.peak_bytes);
-#endif
+  ctx.build_finished();
   ctx.peak_bytes = std::max(peak_before, ctx.peak_bytes);
   out.timings.total = ms_since(start);
   return out;
@@ -307,14 +260,7 @@ Bvh build(const float* boxes, size_t n, const Config& config) {
   return out.collapsed ? std::move(out.bvh) : canonical(out.binary);
 }
 
-void give_back_host_memory(void* p, size_t bytes) noexcept {
-#if PLOC_CUDA
-  (void)bytes;
-  std::free(p);
-#else
-  if (p) BlockCache::instance().give_back(p, bytes);
-#endif
-}
+void give_back_host_memory(void* p, size_t bytes) noexcept { Context::give_back(p, bytes); }
 
 const char* backend_name() { return kBackend; }
 

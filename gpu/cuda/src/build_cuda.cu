@@ -10,6 +10,7 @@
 #include "trace_rays.inl"
 
 PLOC_NAMESPACE_BEGIN
+using namespace detail;  // the passes (include/ploc/device, block, native)
 
 void warm_up() {}  // api.h: the first build makes the device context (and reports a missing device)
 

@@ -4,6 +4,7 @@
 #include "trace_rays.inl"
 
 PLOC_NAMESPACE_BEGIN
+using namespace detail;  // the passes (include/ploc/device, block, native)
 
 std::string unavailable_reason() { return ""; }
 

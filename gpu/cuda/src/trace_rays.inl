@@ -7,6 +7,7 @@
 #include "ploc/device/traverse.h"
 
 PLOC_NAMESPACE_BEGIN
+using namespace detail;  // the passes (include/ploc/device, block, native)
 namespace {
 
 // Input arrays in the backend's memory: the host array itself on the native backend (no copy),

@@ -9,7 +9,7 @@
 
 #include "system.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 // ploc.reference.spec.geometry.FRAME_EXPONENT_LIMIT: the frame scale 2^-E stays a normal float32.
 constexpr int kFrameExponentLimit = 126;
@@ -47,4 +47,4 @@ PLOC_HD float union_area(float alx, float aly, float alz, float ahx, float ahy, 
                       union_hi(ahx, bhx), union_hi(ahy, bhy), union_hi(ahz, bhz));
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

@@ -31,6 +31,11 @@ struct MortonFrame {
   int32_t axes[3] = {0, 1, 2};
 };
 
+PLOC_NAMESPACE_END
+
+// The code itself: internals of the build.
+PLOC_DETAIL_BEGIN
+
 // morton.SIZE_BITS and morton.bits_per_axis.
 inline int size_bits_of(int morton_bits) { return morton_bits == 30 ? 3 : 6; }
 inline int bits_per_axis(int morton_bits, bool extended) {
@@ -151,4 +156,4 @@ PLOC_HD uint64_t morton_code(float cx, float cy, float cz, float size, const Mor
   return insert_size_bits(code, quantise(size, 0.0f, f.size_scale, f.size_bits), f.size_bits, k);
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

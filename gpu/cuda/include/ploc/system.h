@@ -47,6 +47,17 @@
   }                        \
   }
 
+// The public API is what api.h, config.h and bvh.h declare in namespace ploc (and the arrays and
+// errors they use); everything else, the passes, kernels and executors the build is made of,
+// lives in ploc::detail (as CUB keeps its internals in cub::detail): free to change between
+// versions, never needed by a caller.
+#define PLOC_DETAIL_BEGIN \
+  PLOC_NAMESPACE_BEGIN    \
+  namespace detail {
+#define PLOC_DETAIL_END \
+  }                     \
+  PLOC_NAMESPACE_END
+
 PLOC_NAMESPACE_BEGIN
 #if PLOC_CUDA
 constexpr const char* kBackend = "cuda";

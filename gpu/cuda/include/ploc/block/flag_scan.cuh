@@ -8,7 +8,7 @@
 
 #include "../warp/flag_scan.cuh"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 template <int B>
 struct BlockFlagScan {
@@ -45,4 +45,4 @@ struct BlockFlagScan {
   }
 };
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

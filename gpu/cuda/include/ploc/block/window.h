@@ -24,7 +24,7 @@
 #include "../geometry.h"
 #include "../system.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 // One slot of the cluster array: the node id and the node's box in input coordinates (so a merge
 // writes the new node's box without reading its children's). 32 bytes: two float4 loads on the
@@ -125,4 +125,4 @@ PLOC_HD Tile tile_of(int32_t t, int32_t tile_size, int32_t count, int32_t radius
   return w;
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

@@ -15,7 +15,7 @@
 
 #include "window.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 struct LoopState;
 
@@ -90,4 +90,4 @@ __global__ void direct_search_kernel(const Cluster* clusters, float s, const int
   }
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

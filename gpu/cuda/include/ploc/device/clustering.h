@@ -25,7 +25,7 @@
 #include "merge.h"
 #include "nearest_neighbour.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 #if !PLOC_CUDA
 constexpr int32_t kLeafPrefetch = 16;  // leaves ahead whose box InitLeaves prefetches (native)
@@ -177,4 +177,4 @@ inline IterationsResult iterate(Context& ctx, int32_t n, float s, const Config& 
 }
 #endif
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

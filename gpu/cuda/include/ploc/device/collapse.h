@@ -28,7 +28,7 @@
 #include "merge.h"
 #include "scan.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 constexpr uint8_t kInvalid = 0, kInterior = 1, kLeaf = 2;  // trace.STATE_*
 
@@ -245,4 +245,4 @@ inline void collapse(Context& ctx, int32_t n, const NodeArrays& nodes, const int
   }
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

@@ -32,7 +32,7 @@
 #include "context.h"
 #include "merge.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 struct LoopState {
   int32_t count[2];      // clusters at the start of an iteration of each parity
@@ -280,4 +280,4 @@ inline IterationsResult iterate(Context& ctx, int32_t n, float s, const Config& 
   return result;
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

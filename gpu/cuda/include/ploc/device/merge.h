@@ -21,7 +21,7 @@
 #include "../geometry.h"
 #include "../system.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 struct NodeArrays {
   float* lo;  // (M, 3) input coordinates
@@ -78,4 +78,4 @@ PLOC_HD void mutual_merge_and_compaction(int32_t i, uint64_t prefix, uint64_t fl
   if (next_position_out) next_position_out[i] = kept ? position : -1;
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

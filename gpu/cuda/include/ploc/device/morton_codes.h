@@ -30,7 +30,7 @@
 #include <cub/device/device_radix_sort.cuh>
 #endif
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 struct Bounds {
   float lo[3], hi[3];
@@ -142,4 +142,4 @@ inline void sort_by_code(Context& ctx, uint64_t* codes, int32_t* order, int64_t 
 #endif
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

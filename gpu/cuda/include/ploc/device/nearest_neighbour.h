@@ -23,7 +23,7 @@
 #include "context.h"
 #include "../native/window_avx512.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 #if !PLOC_CUDA
 // d(p, p + o) for p in [p0, p1) over struct-of-arrays boxes: one vectorised loop (the restrict
@@ -127,4 +127,4 @@ inline void nearest_neighbours(Context& ctx, const Cluster* clusters, float s, i
 }
 #endif
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

@@ -17,7 +17,7 @@
 #include <omp.h>
 #endif
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 #if !PLOC_CUDA
 constexpr int kRadixBits = 10;
@@ -87,4 +87,4 @@ inline void radix_sort_30(Context& ctx, const uint32_t* codes, int32_t* order, i
 }
 #endif
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

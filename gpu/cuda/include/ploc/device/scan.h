@@ -14,7 +14,7 @@
 
 #include "context.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 constexpr int32_t kScanTile = 8192;
 
@@ -84,4 +84,4 @@ uint64_t exclusive_scan(Context& ctx, const char* what, Value value, int64_t n, 
 #endif
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

@@ -14,7 +14,7 @@
 #include "../ray/watertight.h"
 #include "../system.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 // Entries of the per-ray stack: a tree deeper than this is reported, never silently cut.
 constexpr int kTraversalStack = 192;
@@ -96,4 +96,4 @@ struct TraverseRays {
   }
 };
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

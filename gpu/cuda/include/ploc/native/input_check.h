@@ -1,4 +1,4 @@
-// Native only: the input check of the boxes (build.inl's SummariseBox) as loops the compiler
+// Native only: the input check of the boxes (device/input_check.h's SummariseBox) as loops the compiler
 // vectorises, one pass over the floats and one over the box pairs, per chunk on the OpenMP
 // threads. The per-box functor reads the six floats of one box at a time (no vector lanes
 // across boxes); here a chunk of 16,384 boxes is checked with integer tests on the bits:
@@ -17,7 +17,7 @@
 
 #include "../device/context.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 #if !PLOC_CUDA
 constexpr int64_t kCheckChunk = 16384;  // boxes per task: 384 KiB of input
@@ -78,4 +78,4 @@ inline BoxCheck check_boxes(Context& ctx, const float* boxes, int64_t n) {
 }
 #endif
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

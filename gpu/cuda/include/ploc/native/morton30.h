@@ -29,7 +29,7 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 #if !PLOC_CUDA
 constexpr int64_t kMortonChunk = 16384;  // boxes per task
@@ -149,7 +149,7 @@ inline void morton_codes_30(Context& ctx, const float* boxes, int64_t n, float s
 #endif
 #endif
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END
 
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop

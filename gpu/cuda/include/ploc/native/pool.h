@@ -36,8 +36,7 @@
 #define PLOC_PAUSE() std::this_thread::yield()
 #endif
 
-PLOC_NAMESPACE_BEGIN
-namespace detail {
+PLOC_DETAIL_BEGIN
 
 class WorkerPool {
  public:
@@ -151,5 +150,4 @@ class WorkerPool {
   std::atomic<int> sleepers_{0};
 };
 
-}  // namespace detail
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

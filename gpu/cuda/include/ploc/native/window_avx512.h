@@ -41,7 +41,7 @@
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 #if !PLOC_CUDA && defined(__AVX512F__)
 #define PLOC_WINDOW_AVX512 1
@@ -168,7 +168,7 @@ inline void window_tile_avx512(const Cluster* clusters, float s, int32_t count, 
 }
 #endif
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END
 
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop

@@ -18,7 +18,7 @@
 
 #include "../system.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 
 struct Ray {
   float org[3];
@@ -101,4 +101,4 @@ PLOC_HD bool enter_box(const Ray& r, const float* lo, const float* hi, double pa
   return near <= exit && near <= static_cast<double>(t_best);
 }
 
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END

@@ -7,7 +7,7 @@
 
 #include "../system.h"
 
-PLOC_NAMESPACE_BEGIN
+PLOC_DETAIL_BEGIN
 namespace warp {
 
 // below: set flags among lanes 0 .. lane-1; total: set flags in the warp.
@@ -19,4 +19,4 @@ __device__ __forceinline__ void flag_scan(bool flag, uint32_t& below, uint32_t& 
 }
 
 }  // namespace warp
-PLOC_NAMESPACE_END
+PLOC_DETAIL_END
