@@ -39,7 +39,7 @@ def compiled(source: str, name: str, flags: list[str]) -> Path:
     gxx = shutil.which("g++")
     if gxx is None:
         pytest.fail("g++ is needed to build the foreign fixtures (.ci/apt-packages.txt installs it)")
-    text = (SOURCES / source).read_bytes() + HEADER.read_bytes() + " ".join(flags).encode()
+    text = (SOURCES / source).read_bytes() + HEADER.read_bytes() + HEADER.with_name("ploc_trace_c.h").read_bytes() + " ".join(flags).encode()
     binary = OUT / f"{name}-{hashlib.sha256(text).hexdigest()[:12]}"
     if not binary.exists():
         OUT.mkdir(parents=True, exist_ok=True)
@@ -231,3 +231,20 @@ def test_the_rust_writers_trace_reads_back_and_verifies(tmp_path):
     assert t.execution == "write_trace.rs" and t.iterations == 2 and t["iterations/nn"].tolist() == [1, 0, 3, 2, 1, 0]
     report = verify(t)
     assert report.violation is None and report.claimed == 3 and report.levels[3].status == "partial"  # no Morton codes
+
+
+def test_a_c_program_writes_a_trace_through_the_c_abi(tmp_path):
+    """tests/foreign/c_user.c, compiled as C99 with ploc_trace_c.h, linked with the C ABI's C++ unit."""
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.fail("gcc is needed (.ci/apt-packages.txt installs g++, which brings it)")
+    api = compiled("c_api.cpp", "c_api.o", ["-c"])
+    user = tmp_path / "c_user.o"
+    done = subprocess.run([gcc, "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{HEADER.parent}", "-c", str(SOURCES / "c_user.c"),
+                           "-o", str(user)], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    program = tmp_path / "c_user"
+    subprocess.run([shutil.which("g++"), str(user), str(api), "-o", str(program)], check=True)
+    subprocess.run([str(program), str(tmp_path / "c.trace")], check=True, timeout=30)
+    t = read_trace_data(tmp_path / "c.trace")
+    assert t.execution == "c_user.c" and sorted(t.arrays) == ["iterations/nn", "iterations/offsets", "sort/order"]

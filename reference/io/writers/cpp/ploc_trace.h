@@ -355,7 +355,8 @@ class Writer {
 }  // namespace ploc_trace
 
 // ---- a C ABI over the writer, for C, Fortran or any FFI: 0 on success, else -1 and
-// ploc_trace_error() says why. Define PLOC_TRACE_C_API in one translation unit to emit it.
+// ploc_trace_error() says why. Define PLOC_TRACE_C_API in one translation unit to emit it; C code
+// includes ploc_trace_c.h (the declarations) and links that unit.
 #ifdef PLOC_TRACE_C_API
 namespace ploc_trace::capi {
 inline thread_local std::string last_error;
