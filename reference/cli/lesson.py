@@ -120,11 +120,11 @@ def run_check(args) -> int:
     else:
         print(report)
     if args.open and not result["matches"]:
-        _open_first_difference(result.get("traces") or {})
+        _open_first_difference(result.get("traces") or {}, args.cli)
     return 0 if result["matches"] else 1
 
 
-def _open_first_difference(traces: dict) -> None:
+def _open_first_difference(traces: dict, cli) -> None:
     """`ploc view` on the saved run, at the first difference where the judge named it."""
     import shlex
     import sys
@@ -134,6 +134,4 @@ def _open_first_difference(traces: dict) -> None:
         print("--open: no trace of the first difference was saved (see the report above)", file=sys.stderr)
         return
     print(f"opening: {shlex.join(command)}", file=sys.stderr)
-    from ploc.reference.cli.main import main
-
-    main(command[1:])
+    cli(command[1:])  # the CLI's own main (cli/main.py hands it to every subcommand)
