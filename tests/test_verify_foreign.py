@@ -129,6 +129,7 @@ def test_the_header_writes_what_the_strict_readers_read_back_identical(tmp_path)
     done = subprocess.run([str(compiled("copy_trace.cpp", "copy_trace", [])), str(folder), str(out)], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert "C ABI refused: ploc_trace: sort/wrong is not an array of the trace format" in done.stderr
+    assert "C ABI refused: ploc_trace: nodes/left has shape (2), the format needs (M) with N = 2" in done.stderr
     copy = load_trace(out)
     assert compare_traces(original, copy) is None and copy.meta["digest"] == original.meta["digest"]
     assert sorted(copy.arrays) == sorted(original.arrays)

@@ -111,6 +111,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::fprintf(stderr, "C ABI refused: %s\n", ploc_trace_error());
+  if (ploc_trace_array_i32(c, "nodes/left", order2, 2, 0) == 0) return 1;  // M = 3 nodes for 2 primitives
+  std::fprintf(stderr, "C ABI refused: %s\n", ploc_trace_error());
   if (ploc_trace_finish(c)) { std::fprintf(stderr, "copy_trace: C ABI: %s\n", ploc_trace_error()); return 1; }
   return 0;
 }

@@ -282,6 +282,7 @@ class Writer {
     if (!spec) throw Error("ploc_trace: " + name + " is not an array of the trace format");
     if (std::strcmp(spec->dtype, dtype) != 0) throw Error("ploc_trace: " + name + " is " + spec->dtype + ", not " + dtype);
     for (const Member& m : members_) if (m.name == name + ".npy") throw Error("ploc_trace: " + name + " is written twice");
+    check_shape(*spec, shape);
     uint64_t count = 1;
     for (uint64_t d : shape) count *= d;
     std::string header = detail::npy_header(dtype, shape);
@@ -289,6 +290,30 @@ class Writer {
     members_.back().shape = shape;
     write_data(header.data(), header.size());
     left_ = count;
+  }
+
+  // The table's shape, e.g. "(M, 3)": N is the primitive count, M = 2N - 1, a number is itself;
+  // K+1, S and B (iterations, entries, BVH nodes) are the writer's to say.
+  void check_shape(const ArraySpec& spec, const std::vector<uint64_t>& shape) const {
+    std::vector<std::string> dims;
+    std::string text(spec.shape), part;
+    for (char c : text.substr(1, text.size() - 2)) {
+      if (c == ',') { dims.push_back(part); part.clear(); } else if (c != ' ') part += c;
+    }
+    if (!part.empty()) dims.push_back(part);
+    bool fits = dims.size() == shape.size();
+    for (size_t i = 0; fits && i < dims.size(); ++i) {
+      const std::string& d = dims[i];
+      if (d == "N") fits = shape[i] == n_;
+      else if (d == "M") fits = shape[i] == 2 * n_ - 1;
+      else if (!d.empty() && d.find_first_not_of("0123456789") == std::string::npos) fits = shape[i] == std::stoull(d);
+    }
+    if (!fits) {
+      std::string got;
+      for (size_t i = 0; i < shape.size(); ++i) got += (i ? ", " : "") + std::to_string(shape[i]);
+      throw Error(std::string("ploc_trace: ") + spec.name + " has shape (" + got + "), the format needs " + spec.shape +
+                  " with N = " + std::to_string(n_));
+    }
   }
 
   void begin_member(const std::string& name, const char* dtype, uint64_t size) {
