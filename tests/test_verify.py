@@ -207,3 +207,12 @@ def test_hostile_counts_and_sizes_are_refused_cheaply(run, tmp_path):
     huge = rewritten(trace, tmp_path / "huge.trace", drop=tuple(trace.arrays), meta={"primitives": 10**12})
     done = ploc("verify", huge)
     assert done.returncode == 2 and "PLOC_MAX_PRIMITIVES" in done.stderr
+
+
+def test_the_fresh_run_may_be_another_execution(run):
+    from tests.conftest import require_execution
+
+    require_execution("native")
+    _, path = run
+    done = ploc("verify", path, "builtin:teaching", "--reference", "native", "--json")
+    assert done.returncode == 0 and json.loads(done.stdout)["reached"] == 4, done.stdout + done.stderr

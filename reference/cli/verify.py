@@ -21,6 +21,9 @@ def register(sub) -> None:
     p.add_argument("trace", help="a trace file (docs/trace-format.md), from PLOC Lab or any other implementation")
     p.add_argument("scene", nargs="?", help="the scene it was built from (builtin:..., a mesh, or an (N, 2, 3) .npy of boxes)")
     p.add_argument("--level", type=int, choices=(1, 2, 3, 4), help="the level to require (default: the one the trace claims)")
+    p.add_argument("--reference", default="vectorized", metavar="IMPL",
+                   help="the execution of the fresh reference run that closes level 4 (default vectorized, the "
+                        "specification's own; native is bit-identical by the equivalence tests and faster on big scenes)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--rules", action="store_true", help="list the rules and levels, then exit")
     p.set_defaults(run=run_verify)
@@ -54,7 +57,7 @@ def run_verify(args) -> int:
             raise TraceError(f"{args.trace}: the trace has {t.n} primitives, the scene {args.scene} {len(boxes)}")
     fresh = None
     if scene is not None and full_trace(t) and isinstance(t.meta.get("config"), dict):
-        fresh = lambda: fresh_divergence(t, scene)  # noqa: E731
+        fresh = lambda: fresh_divergence(t, scene, args.reference)  # noqa: E731
     entries = int(t["iterations/offsets"][-1]) if t.has("iterations/offsets") else 0
     with _progress(PASSES * entries, not args.json) as progress:
         report = verify(t, boxes, progress, fresh)
