@@ -256,6 +256,14 @@ def _rust_parse(field: cfg.Field) -> str:
             f"{field.maximum}, {msg})?")
 
 
+def _rust_default(field: cfg.Field) -> str:
+    if field.kind in ("enum", "leaves"):
+        return f"{_rust_string(field.default)}.into()"
+    if field.kind == "float32":
+        return repr(float(field.default))
+    return _rust_value(field, field.default)
+
+
 def _rust_test(field: cfg.Field, value) -> str:
     if field.kind == "bool":
         return f"config.{field.name}" if value else f"!config.{field.name}"
@@ -263,6 +271,8 @@ def _rust_test(field: cfg.Field, value) -> str:
 
 
 def _rust_value(field: cfg.Field, value) -> str:
+    if field.kind == "bool":
+        return "true" if value else "false"
     if field.kind in ("enum", "leaves"):
         return _rust_string(value)
     return str(value)
@@ -290,7 +300,10 @@ def rust_module() -> str:
             "#[derive(Clone, Debug, PartialEq)]", "pub struct Config {"]
     for f in cfg.FIELDS:
         out += [f"    /// {f.help}.", f"    pub {f.name}: {_RUST_TYPES[f.kind]},"]
-    out += ["}", "",
+    out += ["}", "", "impl Default for Config {", "    /// The table's defaults, Python's `Config()`.",
+            "    fn default() -> Config {", "        Config {"]
+    out += [f"            {f.name}: {_rust_default(f)}," for f in cfg.FIELDS]
+    out += ["        }", "    }", "}", "",
             "/// The Config of meta.json as reference/spec/config.py reads it: a missing field takes its",
             "/// default, a field it does not know or a bad value is refused with its words.",
             "pub fn parse_config(v: &Map<String, Value>) -> Result<Config, String> {",

@@ -42,6 +42,23 @@ pub struct Config {
     pub morton_axes: String,
 }
 
+impl Default for Config {
+    /// The table's defaults, Python's `Config()`.
+    fn default() -> Config {
+        Config {
+            radius: 14,
+            ties: "robust".into(),
+            leaves: "1".into(),
+            morton_bits: 30,
+            c_t: 3.0,
+            c_i: 2.0,
+            radius_schedule: "fixed".into(),
+            morton_extended: false,
+            morton_axes: "all".into(),
+        }
+    }
+}
+
 /// The Config of meta.json as reference/spec/config.py reads it: a missing field takes its
 /// default, a field it does not know or a bad value is refused with its words.
 pub fn parse_config(v: &Map<String, Value>) -> Result<Config, String> {
