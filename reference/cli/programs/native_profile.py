@@ -33,7 +33,8 @@ SAH collapse (for the collapse stage and the SAH beside Embree's):
   up to `--embree-sah-max` primitives).
 Scenes above `--large` primitives (10M) take `--repeats-large` warm builds and one cold run of
 each kind. `--native-py` and `--modules` profile another state of the wrapper and the C++ module
-(the before-state of docs/benchmarks-native.md: the same script, the same machine, its own run).
+(e.g. an earlier commit's, for docs/benchmarks-native.md's before/after tables: the same script,
+the same machine, its own run).
 Ratios > 1 mean native is faster. The load average before and after goes in the report: on a
 shared machine only ratios from one run mean anything.
 """
@@ -175,7 +176,8 @@ def native_warm(native, module, boxes, config, repeats: int) -> dict:
 
 
 def use_native(path: str) -> None:
-    """Make `ploc.gpu.cuda.native` the wrapper file at `path` (a before-state to compare with);
+    """Make `ploc.gpu.cuda.native` the wrapper file at `path` (another state to compare with,
+    e.g. an earlier commit's);
     its C++ module comes from $PLOC_CUDA_MODULES as usual."""
     import importlib.util
 
@@ -189,7 +191,7 @@ def use_native(path: str) -> None:
 
 
 def cli_child(argv: list[str]) -> None:
-    """`ploc ARGV...` in this process, with the wrapper of --native-py (the before-state's CLI)."""
+    """`ploc ARGV...` in this process, with the wrapper of --native-py (another state's CLI)."""
     from ploc.reference.cli.main import main as ploc_main
 
     sys.argv = ["ploc", *argv]
@@ -363,7 +365,7 @@ def main() -> None:
     parser.add_argument("--no-embree", action="store_true")
     parser.add_argument("--json", type=Path, default=REPO / "out" / "native_profile.json")
     parser.add_argument("--markdown", type=Path, default=REPO / "out" / "native_profile.md")
-    parser.add_argument("--native-py", help="profile this copy of gpu/cuda/native.py (a before-state), with the "
+    parser.add_argument("--native-py", help="profile this copy of gpu/cuda/native.py (e.g. an earlier commit's), with the "
                                             "C++ module of --modules")
     parser.add_argument("--modules", help="folder of the _ploc_native module to profile ($PLOC_CUDA_MODULES)")
     parser.add_argument("--compare", nargs=2, type=Path, metavar=("BEFORE.json", "AFTER.json"),

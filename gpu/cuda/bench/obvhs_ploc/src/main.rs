@@ -4,6 +4,10 @@
 //!     obvhs_ploc SCENE.npy REPEATS     prints one line per timed build: "ms <milliseconds>"
 //!                                      (the first build, not among them, goes to stderr as "cold <ms>")
 //!
+//!     obvhs_ploc SCENE.npy memory      one build, then "rss_kib <resident before>" and "peak_kib <peak
+//!                                      resident during it>" (Linux: the peak is reset first through
+//!                                      /proc/self/clear_refs), for reference/cli/programs/native_memory.py
+//!
 //! Only `build_with_bvh` is timed: the boxes are made once before (our native build is timed
 //! from boxes too), and the builder and tree are reused between builds as obvhs recommends.
 use std::time::Instant;
@@ -37,8 +41,9 @@ fn read_npy(path: &str) -> (Vec<f32>, usize, usize) {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    assert!(args.len() == 3, "usage: obvhs_ploc SCENE.npy REPEATS");
-    let repeats: usize = args[2].parse().expect("REPEATS");
+    assert!(args.len() == 3, "usage: obvhs_ploc SCENE.npy REPEATS|memory");
+    let memory = args[2] == "memory";
+    let repeats: usize = if memory { 0 } else { args[2].parse().expect("REPEATS") };
     let (data, n, corners) = read_npy(&args[1]);
     let aabbs: Vec<Aabb> = (0..n)
         .map(|i| {
@@ -51,6 +56,19 @@ fn main() {
             Aabb::new(lo, hi)
         })
         .collect();
+    if memory {
+        // The builder's and the tree's memory is what the build adds to the boxes already made.
+        std::fs::write("/proc/self/clear_refs", "5").expect("resetting the peak resident size");
+        let before = status_kib("VmRSS:");
+        let mut builder = PlocBuilder::with_capacity(n);
+        let mut bvh = Bvh2::default();
+        let indices: Vec<u32> = (0..n as u32).collect();
+        builder.build_with_bvh(&mut bvh, PlocSearchDistance::Medium, &aabbs, indices, SortPrecision::U64, 0);
+        println!("rss_kib {before}");
+        println!("peak_kib {}", status_kib("VmHWM:"));
+        println!("nodes {}", bvh.nodes.len());
+        return;
+    }
     let mut builder = PlocBuilder::with_capacity(n);
     let mut bvh = Bvh2::default();
     for k in 0..repeats + 1 {
@@ -67,6 +85,12 @@ fn main() {
         }
     }
     eprintln!("obvhs 0.4 PLOC: {n} primitives, {} nodes, threads {}", bvh.nodes.len(), rayon_threads());
+}
+
+fn status_kib(field: &str) -> u64 {
+    let status = std::fs::read_to_string("/proc/self/status").expect("/proc/self/status");
+    let line = status.lines().find(|l| l.starts_with(field)).expect(field);
+    line[field.len()..].trim().trim_end_matches("kB").trim().parse().expect(field)
 }
 
 fn rayon_threads() -> usize {
