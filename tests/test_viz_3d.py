@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -92,3 +93,77 @@ def test_rerun_missing_is_a_clear_error(tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err
     assert "pip install 'ploc-lab[rerun]'" in err and err.count("\n") == 1
     assert not (tmp_path / "t.rrd").exists()
+
+
+# --- PLOC in 3D, step by step (viz/stepper3d.py, `ploc view --3d`, the docs' 3D stepper) -------
+
+def test_a_cluster_keeps_its_colour_as_it_grows():
+    """A cluster's colour is its first primitive's in Morton order: every iteration's colours are a
+    subset of the previous one's, and each merge keeps exactly one of its two clusters' colours."""
+    from ploc.viz import stepper3d
+
+    trace = trace_of("builtin:airplane")
+    previous = stepper3d.stable_labels(trace, 0)
+    assert len(np.unique(previous)) == trace.primitives
+    for k in range(1, trace.iterations):
+        labels = stepper3d.stable_labels(trace, k)
+        assert set(np.unique(labels)) <= set(np.unique(previous)), k
+        assert len(np.unique(labels)) == len(trace.iteration(k)["clusters"]), k
+        # primitives that shared a colour still share one
+        pairs = np.unique(np.stack([previous, labels], axis=1), axis=0)
+        assert len(np.unique(pairs[:, 0])) == len(pairs), k
+        previous = labels
+
+
+def test_3d_frames_render_offscreen_and_read(tmp_path):
+    """The curve, a clusters frame and a boxes frame of a real mesh: each draws the mesh in the
+    middle of a white window, the clusters frame with at least as many colours as clusters."""
+    from ploc.viz import stepper3d
+
+    trace = trace_of("builtin:ant")
+    shown = [stepper3d.Frame3D("curve"), stepper3d.Frame3D("clusters", 3), stepper3d.Frame3D("boxes", 2)]
+    assert {shown[0], shown[2]} <= set(stepper3d.frames(trace)) and stepper3d.frames(trace)[0] == shown[0]
+    images = stepper3d.render_pngs(trace, shown, size=(360, 280))
+    for frame, text, image in images:
+        rgb = image.astype(np.int16)
+        drawn = (np.abs(rgb - 255).sum(axis=2) > 30)
+        assert 0.03 < drawn.mean() < 0.8, (frame, drawn.mean())
+        rows, cols = np.flatnonzero(drawn.any(axis=1)), np.flatnonzero(drawn.any(axis=0))
+        assert cols.min() < 0.35 * image.shape[1] < 0.65 * image.shape[1] < cols.max(), frame  # spread across
+        assert text
+    clusters = len(trace.iteration(3)["clusters"])
+    assert "iteration 3 of" in images[1][1] and f"{clusters:,} clusters" in images[1][1]
+    assert len(np.unique(images[1][2].reshape(-1, 3), axis=0)) > 60
+
+
+def test_ploc_view_3d_saves_a_frame_and_refuses_bad_steps(tmp_path, capsys):
+    path = tmp_path / "ant.trace"
+    save_trace(trace_of("builtin:ant"), path)
+    out = tmp_path / "boxes.png"
+    assert main(["view", str(path), "--3d", "--step", "boxes:2", "--save", str(out)]) == 0
+    assert "the tree at depth 2" in capsys.readouterr().out
+    with Image.open(out) as im:
+        assert im.size[0] > 600
+    for bad, words in (("boxes:99", "out of range: boxes goes from 0 to"), ("clusters:x", "give curve, clusters:K"),
+                       ("mutual_merges:999", "out of range: clusters goes from 0 to")):
+        assert main(["view", str(path), "--3d", "--step", bad, "--save", str(tmp_path / "x.png")]) == 2
+        assert words in capsys.readouterr().err
+    assert main(["view", str(path), "--3d", "--views", "scene", "--save", str(tmp_path / "x.png")]) == 2
+    assert "--views does not apply to --3d" in capsys.readouterr().err
+
+
+def test_the_docs_3d_stepper_writes_its_frames_and_snippets(tmp_path):
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs" / "tools"))
+    import stepper
+
+    from ploc.viz import stepper3d
+
+    trace = trace_of("builtin:ant")
+    shown = stepper3d.frames(trace, iterations=[0, 5], depths=(2,))
+    images = [(text, image) for _, text, image in stepper3d.render_pngs(trace, shown, size=(300, 240))]
+    written = stepper.write_images(tmp_path, "ant-3d", images, caption="the ant")
+    pngs = sorted((tmp_path / "steppers" / "ant-3d").glob("*.png"))
+    assert [p.name for p in pngs] == ["000.png", "001.png", "002.png", "003.png"]
+    snippet = (tmp_path / "steppers" / "ant-3d.txt").read_text()
+    assert snippet.count("](../generated/steppers/ant-3d/") == 4 and "iteration 5 of" in snippet
+    assert (tmp_path / "steppers" / "ant-3d.html").is_file() and len(written) == 7

@@ -162,6 +162,20 @@ def trace_views(out: Path) -> list[Path]:
     return written
 
 
+def stepper_3d(out: Path) -> list[Path]:
+    """Lesson 4's PLOC in 3D on a real mesh (pyvista's airplane): the Morton curve, the clusters
+    growing, the tree's boxes level by level, rendered offscreen (ploc.viz.stepper3d)."""
+    import stepper
+
+    from ploc.viz import stepper3d
+
+    trace = traced("builtin:airplane")
+    images = [(label, image) for _, label, image in stepper3d.render_pngs(trace, stepper3d.frames(trace))]
+    return stepper.write_images(out, "ploc-3d-airplane", images, fps=1.2,
+                                caption="PLOC on pyvista's airplane (2,452 triangles, r = 14) in 3D: the Morton "
+                                        "curve, the clusters growing, the tree's boxes by depth")
+
+
 # ---------------------------------------------------------------------------------------------
 # Plots of what the lessons measure
 
@@ -309,7 +323,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out).resolve()
     os.chdir(ROOT)  # file names in the outputs (and the checker's reports) read from the repository root
     start = time.perf_counter()
-    written = lesson_outputs(out) + trace_views(out) + [plot(out) for plot in PLOTS]
+    written = lesson_outputs(out) + trace_views(out) + stepper_3d(out) + [plot(out) for plot in PLOTS]
     with atomic_path(out / "STAMP") as tmp:
         tmp.write_text("".join(f"{path.relative_to(out)}\n" for path in written))
     print(f"docs build step: wrote {len(written)} files to {out} in {time.perf_counter() - start:.1f} s")

@@ -41,6 +41,9 @@ def register(sub) -> None:
                    help="first step: an index, or morton_codes, sort, collapse, NAME:K (e.g. mutual_merges:3 or "
                         "nearest_neighbours:0; the short names morton, search, merge work too) (default 0)")
     v.add_argument("--save", metavar="PNG", help="write the window at --step to a PNG instead of opening it")
+    v.add_argument("--3d", dest="three_d", action="store_true",
+                   help="PLOC in 3D with pyvista: the Morton curve, the clusters growing, the tree's boxes (--step "
+                        "curve, clusters:K or boxes:D; ← → and a slider step)")
     v.set_defaults(run=run_view)
 
     a = sub.add_parser("animate", help="write a GIF or MP4 with one frame per step")
@@ -122,6 +125,8 @@ def run_view(args) -> int:
 
     check_outputs((args.save, "--save"), inputs=[args.trace])
     trace = _load_finite(args.trace)
+    if args.three_d:
+        return _view_3d(trace, args)
     views = viewlib.parse_views(args.views) if args.views else INTERACTIVE_VIEWS
     step = int(args.step) if args.step.isdigit() else args.step
     if isinstance(step, int):
@@ -152,6 +157,21 @@ def run_view(args) -> int:
     stepper = Stepper(trace, fig=fig, views=views, step=step, **_options(args))
     fig._ploc_stepper = stepper  # the figure keeps its controller alive while the window is open
     plt.show()
+    return 0
+
+
+def _view_3d(trace, args) -> int:
+    """`ploc view --3d`: viz/stepper3d.py's frames, in a window or (--save) one of them as a PNG."""
+    from ploc.viz import stepper3d
+
+    if args.views:
+        raise PlocError("--views does not apply to --3d (its frames are the curve, the clusters and the boxes)")
+    start = None if args.step == "0" else stepper3d.parse_frame(args.step, trace)
+    if args.save:
+        done = stepper3d.save_png(trace, start or stepper3d.frames(trace)[0], args.save)
+        print(f"wrote {args.save}  ({done['label']})")
+        return 0
+    stepper3d.show(trace, start)
     return 0
 
 
