@@ -412,7 +412,8 @@ def test_checker_rejects_the_template_helpfully(lesson):
 
 
 def test_every_wrong_variant_is_listed_and_every_exercise_has_one():
-    files = {p.name for p in WRONG.glob("lesson*.py")}
+    steps = {x.number for x in EXERCISES}  # a lesson with its own judge (a shader, the capstone) tests its own
+    files = {p.name for p in WRONG.glob("lesson*.py") if int(p.name[6:8]) in steps}
     assert files == set(WRONG_VARIANTS), files ^ set(WRONG_VARIANTS)
     assert {int(name[6:8]) for name in files} == {x.number for x in EXERCISES}
 
@@ -875,6 +876,23 @@ def test_whole_build_messages_name_the_real_cause(tmp_path):
     assert ("next_position sends slot 4 to position 3, but slot 4 is emptied: its cluster 43 merged with slot 3's "
             "into node 29") in text, text
     assert "is now node" not in text
+
+
+def test_a_missed_merge_is_named_at_its_slot_not_where_ids_shifted(tmp_path):
+    """A merge rule right everywhere but at the last pair of teaching's iteration 0: one merge fewer
+    shifts every new id, so the first differing id is slot 3's, whose merge is right; the checker
+    names the slot whose flag differs and says why the ids moved."""
+    nns, lower, first_id, _ = teaching_iteration_0()
+    mine = tmp_path / "misses_one.py"
+    mine.write_text("def merges_at(i, nn):\n"
+                    f"    if len(nn) == {len(nns)} and i == {lower[-1]}:\n"
+                    "        return False\n"
+                    "    return nn[nn[i]] == i and i < nn[i]\n")
+    result = check(2, mine, figure=False)
+    first = result.cases[0]
+    assert not result.boundary and not first.matches, result.report()
+    assert first.summary.endswith(f"cluster {lower[-1]}: merging is True in the reference, False in yours"), first.summary
+    assert f"first: slot {lower[0]}" in first.details[0] and "only because ids are counted" in first.details[0]
 
 
 def test_lesson_8_leaves_the_files_it_names(tmp_path, monkeypatch, capsys):
