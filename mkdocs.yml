@@ -109,6 +109,8 @@ nav:
       - lessons/08_traces_and_debugging.md
       - lessons/09_rays_and_the_sah.md
       - lessons/10_history.md
+      - lessons/11_gpu_exercise.md
+      - lessons/12_capstone.md
   - Design:
       - "The design: contracts, and why": design.md
       - "Architecture: layers, vocabulary, Config": architecture.md
