@@ -55,12 +55,14 @@ def run_verify(args) -> int:
         boxes = scene.boxes
         if len(boxes) != t.n:
             raise TraceError(f"{args.trace}: the trace has {t.n} primitives, the scene {args.scene} {len(boxes)}")
-    fresh = None
+    fresh, no_fresh = None, "no scene given"
     if scene is not None and full_trace(t) and isinstance(t.meta.get("config"), dict):
         fresh = lambda: fresh_divergence(t, scene, args.reference)  # noqa: E731
+    elif scene is not None:
+        no_fresh = "the trace lacks arrays every PLOC Lab run records"
     entries = int(t["iterations/offsets"][-1]) if t.has("iterations/offsets") else 0
     with _progress(PASSES * entries, not args.json) as progress:
-        report = verify(t, boxes, progress, fresh)
+        report = verify(t, boxes, progress, fresh, no_fresh)
     if args.level:
         report.required = args.level
     if args.json:

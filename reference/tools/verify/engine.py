@@ -42,9 +42,9 @@ def input_boxes(t: TraceData, scene_boxes: np.ndarray | None) -> tuple[np.ndarra
 
 
 def verify(t: TraceData, scene_boxes: np.ndarray | None = None, progress: Callable[[int], None] | None = None,
-           fresh: Callable[[], object] | None = None) -> Report:
+           fresh: Callable[[], object] | None = None, no_fresh: str = "no scene given") -> Report:
     """Check `t` level by level; `fresh`, given the scene, returns the first divergence from a
-    fresh reference run (or None) for the last rule of level 4."""
+    fresh reference run (or None) for the last rule of level 4 (`no_fresh` says why there is none)."""
     choices, spec = declared_choices(t.meta), spec_choices(t.meta)
     differences = choices.differences_from(spec)
     claimed = 3 if differences else 4
@@ -69,7 +69,7 @@ def verify(t: TraceData, scene_boxes: np.ndarray | None = None, progress: Callab
         (2, lambda r: check_level2(t, boxes, boxes_from, choices.leaves, r, progress)),
         (3, lambda r: _level3(t, choices, boxes, leaf_lo, leaf_hi, r, progress)),
         (4, lambda r: _level4(t, config, spec, boxes if boxes_from != "the trace's leaf boxes" else None, leaf_lo, leaf_hi, r,
-                              progress, fresh)),
+                              progress, fresh, no_fresh)),
     ]
     for level, run in steps:
         result = report.levels[level]
@@ -94,17 +94,17 @@ def _level3(t, choices, boxes, leaf_lo, leaf_hi, result, progress) -> None:
             raise Violation("collapse.leaf_size", f"leaf {v} holds {int(count[v])} primitives, the declared leaf size is "
                             f"{choices.leaf_size}", node=v, values={"count": int(count[v]), "leaves": choices.leaf_size},
                             array=f"bvh/count[{v}]")
-    factor = frame_factor(t, boxes, choices, exponent_of) if (boxes is not None or t.has("frame/exponent")) else None
-    if factor is None:
+    if choices.frame == "normalised" and boxes is None and not t.has("frame/exponent"):
         result.unchecked.append("the nearest-neighbour search (the normalised frame needs frame/exponent or the scene)")
         return
+    factor = frame_factor(t, boxes, choices, exponent_of)
     check_level3(t, choices, leaf_lo, leaf_hi, factor, result, progress)
 
 
-def _level4(t, config, spec, boxes, leaf_lo, leaf_hi, result, progress, fresh) -> None:
+def _level4(t, config, spec, boxes, leaf_lo, leaf_hi, result, progress, fresh, no_fresh) -> None:
     check_level4(t, config, spec, boxes, leaf_lo, leaf_hi, result, progress)
     if fresh is None:
-        result.unchecked.append("the comparison with a fresh reference run (no scene given)")
+        result.unchecked.append(f"the comparison with a fresh reference run ({no_fresh})")
         return
     divergence = fresh()
     if divergence is not None:
