@@ -57,7 +57,8 @@ def test_the_rules_have_stable_unique_ids_levels_and_steps():
     ids = [r.id for r in RULES]
     assert len(ids) == len(set(ids)) and set(LEVELS) == {1, 2, 3, 4}
     assert all(r.step in (*STEPS, "input", "bvh") and r.level in LEVELS and r.sentence.endswith(".") for r in RULES)
-    listed = ploc("verify", "--rules", "x").stdout
+    listed = ploc("verify", "--rules").stdout
+    assert ploc("verify").returncode == 2
     assert all(f"  {r.id} " in listed for r in RULES)
 
 

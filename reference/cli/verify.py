@@ -13,12 +13,12 @@ import sys
 from rich.console import Console
 
 from ploc.reference.cli.common import emit_json
-from ploc.reference.spec.errors import TraceError
+from ploc.reference.spec.errors import PlocError, TraceError
 
 
 def register(sub) -> None:
     p = sub.add_parser("verify", help="check a trace from any PLOC implementation against the rules of PLOC (levels 1-4)")
-    p.add_argument("trace", help="a trace file (docs/trace-format.md), from PLOC Lab or any other implementation")
+    p.add_argument("trace", nargs="?", help="a trace file (docs/trace-format.md), from PLOC Lab or any other implementation")
     p.add_argument("scene", nargs="?", help="the scene it was built from (builtin:..., a mesh, or an (N, 2, 3) .npy of boxes)")
     p.add_argument("--level", type=int, choices=(1, 2, 3, 4), help="the level to require (default: the one the trace claims)")
     p.add_argument("--reference", default="vectorized", metavar="IMPL",
@@ -46,6 +46,8 @@ def run_verify(args) -> int:
     if args.rules:
         print_rules()
         return 0
+    if args.trace is None:
+        raise PlocError("ploc verify needs a TRACE (or --rules to list the rules)")
     t = read_trace_data(args.trace)
     scene = boxes = None
     if args.scene:
