@@ -895,6 +895,23 @@ def test_a_missed_merge_is_named_at_its_slot_not_where_ids_shifted(tmp_path):
     assert f"first: slot {lower[0]}" in first.details[0] and "only because ids are counted" in first.details[0]
 
 
+def test_a_run_that_goes_on_too_long_is_compared_where_it_left_the_reference(tmp_path):
+    """A key that ties every candidate (the lowest slot wins: one merge per iteration on copies)
+    runs far past the reference's iteration count; the report names its first divergence, in the
+    steps' vocabulary, not only that it took too long."""
+    from ploc.reference.spec.compare import PLACES
+    from ploc.reference.spec.steps import STEPS
+
+    mine = tmp_path / "flat.py"
+    mine.write_text("def tie_key(i, j, ties):\n    return (j,)\n")
+    result = check(7, mine, figure=False)
+    copies = result.cases[0]
+    assert copies.summary.startswith("stopped in iteration") and "needed more than" in copies.details[0]
+    assert "first differing cluster: iteration 0, step nearest_neighbours" in copies.details[1], copies.details
+    for case in result.cases:
+        assert case.divergence is None or case.divergence.step in STEPS + PLACES, case.divergence
+
+
 def test_lesson_8_leaves_the_files_it_names(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert ploc(["lesson", "run", "8"]) == 0

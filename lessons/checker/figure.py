@@ -174,8 +174,8 @@ def _window(ax, p: dict):
     note = ""
     if len(shared) == 2 and shared[0] != shared[1] and boxes[shared[0]][:6] == boxes[shared[1]][:6]:
         note = f"; slots {shared[0]} and {shared[1]} are the same box (drawn inset): only the tie rule tells them apart"
-    ax.set_xlabel(f"cluster {i} (blue), its window slots {lo_slot} .. {hi_slot} (solid; outside dotted); "
-                  f"reference's choice green, yours magenta{note}", fontsize=8)
+    ax.set_xlabel(_wrap(f"cluster {i} (blue), its window slots {lo_slot} .. {hi_slot} (solid; outside dotted); "
+                        f"reference's choice green, yours magenta{note}", 120), fontsize=8)
 
 
 def _costs(ax, p: dict):

@@ -112,19 +112,21 @@ def prefix_divergence(expected: Trace, rows: list[dict]) -> Divergence | None:
     The recorded rows become the iterations of a trace that is otherwise the reference's (its last
     row may lack the fields of the steps it did not reach: those are the reference's own), and the
     reference is cut to as many iterations, so compare_traces walks exactly what the run did."""
-    if len(rows) > expected.iterations:
+    k = min(len(rows), expected.iterations)
+    if k:
+        filled = []
+        for m, row in enumerate(rows[:k]):
+            want = expected.iteration(m)
+            count = len(row.get("clusters", want["clusters"]))
+            filled.append({f: np.asarray(row[f]) if f in row else np.resize(want[f], count) for f in ITERATION_FIELDS})
+        divergence = compare_traces(_cut(expected, k, None), _cut(expected, k, filled))
+        if divergence is not None:
+            return divergence
+    if len(rows) > expected.iterations:  # the same iterations, and then more
         return Divergence("compaction", "count", None, expected.iterations, expected.iterations,
                           f"more than {expected.iterations}", array="iterations/offsets",
                           element=expected.iterations + 1)
-    k = len(rows)
-    if k == 0:
-        return None
-    filled = []
-    for m, row in enumerate(rows):
-        want = expected.iteration(m)
-        count = len(row.get("clusters", want["clusters"]))
-        filled.append({f: np.asarray(row[f]) if f in row else np.resize(want[f], count) for f in ITERATION_FIELDS})
-    return compare_traces(_cut(expected, k, None), _cut(expected, k, filled))
+    return None
 
 
 def _cut(trace: Trace, k: int, rows: list[dict] | None) -> Trace:
