@@ -299,6 +299,7 @@ def test_no_answer_is_reachable_before_its_exercise(lesson):
         files.append(earlier.code)
         if earlier.exercise and earlier.exercise.judge is None:
             files.append(earlier.template)
+            places[str(earlier.template.relative_to(LESSONS_ROOT))] = earlier.template.read_text()
             places[f"the checker's output for lesson {earlier.number}"] = checker_output(earlier.number)
     places[f"code included by {lesson.page.name} above its exercise"] = included_text(page[:page.index("## Exercise")])
     defines = re.compile(rf"^(?:def|class)\s+{re.escape(ex.function)}\b|^{re.escape(ex.function)}\s*=", re.MULTILINE)
