@@ -211,3 +211,16 @@ def test_the_trace_format_page_lists_the_tables_arrays():
         shape = "(" + ", ".join(map(str, a.shape)) + ("," if len(a.shape) == 1 else "") + ")"
         assert listed.get(a.name) == (np.dtype(a.dtype).name, shape), f"docs/trace-format.md on {a.name}"
     assert set(listed) == set(arrays.BY_NAME), f"arrays the page lists that the table lacks: {set(listed) - set(arrays.BY_NAME)}"
+
+
+def test_the_array_table_agrees_with_the_data_model():
+    """The spec's data model keeps its own tuples where it is the natural home (bvh.py's arrays,
+    collapse.py's states); they are the table's, name for name."""
+    from ploc.reference.spec import bvh, collapse
+    from ploc.reference.spec import trace as spec_trace
+    from ploc.reference.spec.schema import trace as arrays
+
+    assert [(a.field, a.dtype) for a in arrays.group("bvh")] == list(bvh.ARRAYS)
+    states = (collapse.STATE_INVALID, collapse.STATE_INTERIOR, collapse.STATE_LEAF)
+    assert [arrays.COLLAPSE_STATES[s] for s in states] == ["invalid", "interior", "leaf"]
+    assert spec_trace.STEP_OF["iterations/nn"] == "nearest_neighbours" and "bvh/lo" not in spec_trace.STEP_OF

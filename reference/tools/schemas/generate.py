@@ -98,9 +98,9 @@ def cxx_header() -> str:
         out.append(f"enum class {_cxx_enum(f)} : int32_t {{")
         out += [f"  {v} = {i}," for i, v in enumerate(f.choices)]
         out += ["};", ""]
-    out += [f"// radius_schedule \"grow\": iterations 0 .. kGrowWarmup-1 search with radius 1.",
+    out += ["// radius_schedule \"grow\": iterations 0 .. kGrowWarmup-1 search with radius 1.",
             f"constexpr int32_t kGrowWarmup = {cfg.GROW_WARMUP};",
-            f"// Config.leaves = \"adaptive\" as an int32 (a maximum leaf size is >= 1).",
+            "// Config.leaves = \"adaptive\" as an int32 (a maximum leaf size is >= 1).",
             f"constexpr int32_t kLeavesAdaptive = {cfg.LEAVES_ADAPTIVE};", "",
             "// Every field in the table's order: X(name, kind), kind one of INT CHOICE ENUM FLOAT32 BOOL LEAVES.",
             "#define PLOC_CONFIG_FIELDS(X) \\"]
@@ -292,9 +292,9 @@ def rust_module() -> str:
             out.append(f"pub const {_rust_const(f)}: [&str; {len(f.choices)}] = [{', '.join(map(_rust_string, f.choices))}];")
         elif f.kind == "choice":
             out.append(f"pub const {_rust_const(f)}: [u64; {len(f.choices)}] = [{', '.join(map(str, f.choices))}];")
-    out += [f"/// radius_schedule \"grow\": iterations 0 .. GROW_WARMUP-1 search with radius 1.",
+    out += ["/// radius_schedule \"grow\": iterations 0 .. GROW_WARMUP-1 search with radius 1.",
             f"pub const GROW_WARMUP: usize = {cfg.GROW_WARMUP};",
-            f"/// What reference/spec/config.py says for a config field it does not know.",
+            "/// What reference/spec/config.py says for a config field it does not know.",
             f"pub const UNKNOWN_FIELDS: &str = {_rust_string(cfg.UNKNOWN_FIELDS)};", "",
             "/// The build parameters recorded in meta.json, with Python's field names and values.",
             "#[derive(Clone, Debug, PartialEq)]", "pub struct Config {"]
