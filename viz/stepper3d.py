@@ -224,3 +224,39 @@ def show(trace, start: Frame3D | None = None, size=(1000, 760)) -> None:
     plotter.add_key_event("Right", lambda: step(1))
     plotter.add_key_event("Left", lambda: step(-1))
     plotter.show()
+
+
+def notebook_view(trace, clusters: int = 6, depths=(2, 4), size=(720, 540)):
+    """In Jupyter: a few frames (the curve, `clusters` iterations evenly spaced, the boxes at
+    `depths`) drawn offscreen, stepped with an ipywidgets slider; without ipywidgets, shown in turn.
+    Returns what it displays (the widget box, or the list of images)."""
+    from io import BytesIO
+
+    from PIL import Image
+
+    k = trace.iterations
+    iterations = sorted({int(round(x)) for x in np.linspace(0, k - 1, min(clusters, k))}) if k else []
+    rendered = render_pngs(trace, frames(trace, iterations, depths), size)
+
+    def png(image) -> bytes:
+        buffer = BytesIO()
+        Image.fromarray(image).save(buffer, format="PNG")
+        return buffer.getvalue()
+
+    pictures = [(text, png(image)) for _, text, image in rendered]
+    try:
+        import ipywidgets
+        from IPython.display import display
+    except ImportError:
+        return [Image.open(BytesIO(data)) for _, data in pictures]
+    shown = ipywidgets.Image(value=pictures[0][1], format="png")
+    caption = ipywidgets.Label(pictures[0][0])
+    slider = ipywidgets.IntSlider(min=0, max=len(pictures) - 1, value=0, description="frame")
+
+    def moved(change) -> None:
+        caption.value, shown.value = pictures[change["new"]]
+
+    slider.observe(moved, names="value")
+    box = ipywidgets.VBox([ipywidgets.HBox([slider, caption]), shown])
+    display(box)
+    return box

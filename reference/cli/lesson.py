@@ -3,6 +3,7 @@
     ploc lesson list             the lessons in order, with their exercises
     ploc lesson run N [ARG]      run lessons/lessonNN_*/code.py (what the lesson's page shows)
     ploc lesson check N FILE     run FILE's function inside the reference pipeline and compare traces
+    ploc lesson notebooks [N..]  write the lessons as Jupyter notebooks (lessons/notebooks.py)
 
 `check` exits 0 when the function gives the reference's answers on every boundary case and the
 reference's run bit for bit on every pipeline case, 1 when it does not (the inputs, both values,
@@ -39,6 +40,11 @@ def register(sub) -> None:
     ls = lesson_sub.add_parser("list", help="the lessons in order, with their exercises")
     ls.add_argument("--json", action="store_true", help="print one JSON object")
     ls.set_defaults(run=run_list)
+
+    nb = lesson_sub.add_parser("notebooks", help="write each lesson as a Jupyter notebook (from lesson.md and code.py)")
+    nb.add_argument("numbers", type=int, nargs="*", metavar="N", help="the lessons to write (default: all)")
+    nb.add_argument("--out", default="notebooks", help="the folder to write NN_slug.ipynb into (default notebooks/)")
+    nb.set_defaults(run=run_notebooks)
 
     run = lesson_sub.add_parser("run", help="run a lesson's code.py")
     run.add_argument("number", type=int, help="lesson number (see `ploc lesson list`)")
@@ -90,6 +96,17 @@ def run_list(args) -> int:
         ex = row["exercise"]
         print(f"  {row['number']:2d}  {row['folder']}/" + ("" if ex is None else f"   exercise: {ex['template']}"))
     print("run a lesson's code: ploc lesson run N;  check your exercise: ploc lesson check N FILE")
+    return 0
+
+
+def run_notebooks(args) -> int:
+    from ploc.lessons import get
+    from ploc.lessons.notebooks import write
+
+    for number in args.numbers:
+        get(number)  # a bad number is the caller's error, before anything is written
+    written = write(args.out, args.numbers or None)
+    print(f"wrote {len(written)} notebooks to {args.out}/ (open them with jupyter lab {args.out})")
     return 0
 
 
