@@ -366,3 +366,13 @@ def test_ploc_debug_opens_the_window(binary, teaching, xvfb, tmp_path):
     # The toolbar row with the step's name lies in the top tenth of the window.
     top = image[: h // 10]
     assert _near(top, ACCENT) > 30, "the step name is not in the toolbar"
+
+
+def test_make_demo_starts_the_lean_debugger_build_in_the_background():
+    """`make demo` (a dry run here) starts the build `ploc debug` runs, detached and niced, so the
+    debugger opens at once afterwards."""
+    done = subprocess.run(["make", "-n", "demo"], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    line = next((x for x in done.stdout.splitlines() if "--bin ploc-debugger" in x), "")
+    assert "nohup nice" in line and f"--profile {debug.LEAN} --locked --bin {debug.NAME}" in line, done.stdout
+    assert "< /dev/null &" in done.stdout
