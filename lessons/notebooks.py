@@ -158,7 +158,7 @@ def _stepper_cell(name: str) -> str:
         return (f"# PLOC in 3D ({STEPPERS_3D[name]}): a few of the frames, stepped with a slider\n"
                 f"from ploc.viz.stepper3d import notebook_view\n"
                 f"trace = build(load_scene({STEPPERS_3D[name]!r}), Config(), impl=\"vectorized\", record=True).trace\n"
-                f"notebook_view(trace, clusters=4, depths=(2, 4))")
+                f"notebook_view(trace, clusters=3, depths=(3,))")
     raise NotebookError(f"ploc:stepper {name}: no notebook cell for this stepper (lessons/notebooks.py STEPPERS)")
 
 
