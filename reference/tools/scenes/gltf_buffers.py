@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+import mmap
 import os
 import re
 import stat
@@ -40,19 +41,20 @@ class Buffers:
         self.document, self.source, self.folder, self.glb = document, source, folder, glb_binary
         self.loaded: dict[int, bytes] = {}
 
-    def get(self, i: int) -> bytes:
+    def get(self, i: int):
+        """Buffer i's bytes (a memoryview: of the GLB chunk, a decoded data URI or a mapped file)."""
         if i not in self.loaded:
             self.loaded[i] = self._read(i)
         return self.loaded[i]
 
-    def _read(self, i: int) -> bytes:
+    def _read(self, i: int):
         buffer = self.document["buffers"][i]
         length, uri = buffer["byteLength"], buffer.get("uri")
         where = f"{self.source}: glTF buffer {i}"
         if uri is None:
             if self.glb is None or i != 0:
                 raise SceneError(f"{where} has no 'uri' and is not the GLB binary chunk")
-            return self.glb[:length]
+            return memoryview(self.glb)[:length]
         if uri.startswith("data:"):
             header, comma, payload = uri.partition(",")
             if not comma or not header.endswith(";base64"):
@@ -65,11 +67,11 @@ class Buffers:
             data = read_relative(uri, self.folder, f"{where} URI {uri!r}", length)
         if len(data) < length:
             raise SceneError(f"{where} declares {length} bytes but holds {len(data)}")
-        return data[:length]
+        return memoryview(data)[:length]
 
 
-def read_relative(uri: str, folder: Path, where: str, length: int) -> bytes:
-    """The first `length` bytes of the regular file a relative URI names inside `folder`."""
+def read_relative(uri: str, folder: Path, where: str, length: int):
+    """The first `length` bytes, mapped read-only, of the regular file a relative URI names inside `folder`."""
     if SCHEME.match(uri):
         raise SceneError(f"{where}: only a relative file name inside the scene's folder is read, not a URL")
     try:
@@ -98,7 +100,11 @@ def read_relative(uri: str, folder: Path, where: str, length: int) -> bytes:
         if st.st_size < length:
             raise SceneError(f"{where}: {str(path)!r} has {st.st_size} bytes, the document declares {length}")
         note_input(path)
-        return handle.read(length)
+        if length == 0:
+            return b""
+        # Mapped, not read: an accessor touches only the pages it uses, so a large buffer file of
+        # which the meshes use little (images packed beside them) costs what the meshes use.
+        return mmap.mmap(fd, length, access=mmap.ACCESS_READ)
 
 
 def accessor_array(document: dict, buffers: Buffers, i: int, source: str) -> np.ndarray:
