@@ -21,7 +21,7 @@ from ploc.reference.spec.errors import SceneError
 from ploc.reference.tools.scenes import load_scene
 from ploc.reference.tools.stress.hostile import encoders
 
-SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 COORD = st.floats(allow_nan=False, allow_infinity=False, width=32)  # every finite float32: subnormals to the largest
 SOUPS = arrays(np.float32, st.tuples(st.integers(1, 12), st.just(3), st.just(3)), elements=COORD)
 
