@@ -113,6 +113,9 @@ PLY = [
     _bad("ply-points-only", "scene:ply", "p.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
          "property float y\nproperty float z\nend_header\n0 0 0\n", ("no 'face' element",)),
     _bad("ply-stl-renamed", "scene:ply", "model.ply", stl_ascii(), ("not a PLY file",)),
+    _good("ply-no-final-newline", "scene:ply", "n.ply", _ply_rows(SQUARE[:3], ["3 0 1 2"]).rstrip("\n"), 1),
+    _good("obj-no-final-newline", "scene:obj", "n.obj", obj_text().rstrip("\n"), 3),
+    _good("stl-no-final-newline", "scene:stl", "n.stl", stl_ascii().rstrip("\n"), 3),
 ]
 
 

@@ -83,13 +83,21 @@ def check_ply_header(file: Path, source: str) -> tuple[str, list[PlyElement], in
     ascii_body = fmt == "ascii"
     # A lower bound on the body: every scalar, and each list's length field (lists may be empty);
     # in ASCII each value takes at least two bytes (a digit and a separator).
+    # A face's index list has at least 3 entries (fewer is refused later), so it counts 3 here.
     needed = header_bytes
-    for _name, count, properties in elements:
+    for name, count, properties in elements:
         row = 0
         for words in properties:
-            type_name = words[1] if words[:1] == ["list"] and len(words) > 1 else (words[0] if words else "")
-            row += 2 if ascii_body else SCALAR_BYTES.get(type_name, 1)
+            is_list = words[:1] == ["list"] and len(words) > 3
+            type_name = words[1] if is_list else (words[0] if words else "")
+            entries = 3 if is_list and name == "face" and words[3] in INDEX_NAMES else 0
+            if ascii_body:  # 2 entries, not 3: a face of two is then named by its line, not "truncated"
+                row += 2 * (1 + min(entries, 2))
+            else:
+                row += SCALAR_BYTES.get(type_name, 1) + entries * SCALAR_BYTES.get(words[2] if is_list else "", 1)
         needed += count * row
+    if ascii_body and needed > header_bytes:
+        needed -= 1  # the last value needs no separator after it
     size = file.stat().st_size
     if size < needed:
         if ascii_body:  # name the line where the rows run out
