@@ -491,3 +491,19 @@ def test_shared_teapot_loads():
     scene = load_scene(teapot)
     assert scene.kind == "triangles" and len(scene) == 6320
     check_boxes(scene)
+
+
+def test_no_scene_file_is_read_through_a_general_mesh_library(tmp_path):
+    """Each format has its own strict reader: loading one of every kind imports no trimesh."""
+    import subprocess
+    import sys
+
+    from ploc.reference.tools.stress import hostile
+
+    for name, make in hostile.SEEDS.items():
+        (tmp_path / name).write_bytes(make())
+    script = ("import sys\nfrom ploc.reference.tools.scenes import load_scene\n"
+              f"for name in {sorted(hostile.SEEDS)!r}:\n    load_scene({str(tmp_path)!r} + '/' + name)\n"
+              "print('trimesh' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

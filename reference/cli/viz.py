@@ -110,7 +110,7 @@ def _check_slots(trace, args, step) -> None:
     for option, value in (("--primitive", args.primitive), ("--cluster", args.cluster)):
         if value is not None and not 0 <= value < n:
             raise PlocError(f"{option} {value} is out of range: {args.trace} has {n} primitives (0 .. {n - 1})")
-    if args.cluster is None:
+    if args.cluster is None or step is None:  # an animation's later frames fall back to the middle slot
         return
     shown = steps(trace)[step] if isinstance(step, int) else parse(step)
     k = iteration_shown(trace, shown)
@@ -183,6 +183,7 @@ def run_animate(args) -> int:
     if not DPI_RANGE[0] <= args.dpi <= DPI_RANGE[1]:  # memory grows as dpi^2: bounded before any figure
         raise PlocError(f"--dpi must be in {DPI_RANGE[0]} .. {DPI_RANGE[1]}, got {args.dpi}")
     trace = _load_finite(args.trace)
+    _check_slots(trace, args, None)
     views = viewlib.parse_views(args.views) if args.views else viewlib.DEFAULT_VIEWS
     report = animate(trace, args.output, views=views, fps=args.fps, max_frames=args.max_frames, dpi=args.dpi,
                      detail=args.detail, **_options(args))

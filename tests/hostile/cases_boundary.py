@@ -340,11 +340,12 @@ def _nan_nodes():
     return {"nodes/lo": lo}
 
 
-def _view(*extra):
+def _view(*extra, command: str = "view"):
     def setup(folder: Path) -> list[str]:
         from tests.hostile.cases import BASE
 
-        return ["view", str(BASE.trace), "--save", str(folder / "v.png"), *extra]
+        output = ["--save", str(folder / "v.png")] if command == "view" else ["-o", str(folder / "a.gif")]
+        return [command, str(BASE.trace), *output, *extra]
     return setup
 
 
@@ -366,6 +367,8 @@ VALUES = [
     Case("view-cluster-past-the-step", "options", _view("--cluster", "40", "--step", "mutual_merges:5"),
          words=("--cluster 40", "at step mutual_merges:5")),
     Case("view-primitive-past-the-end", "options", _view("--primitive", "50"), words=("--primitive 50",)),
+    Case("animate-cluster-past-the-end", "options", _view("--cluster", "50", command="animate"),
+         words=("--cluster 50", "out of range")),
     Case("stress-case-typo", "options", lambda f: ["stress", "--no-files", "--case", "all_identicl"],
          words=("'all_identicl'", "names no stress case", "all_identical")),
     Case("bench-row-incomplete", "bench-json", _bench_row(ROW), words=("results[0] cannot be shown",)),
