@@ -249,3 +249,26 @@ def test_a_c_program_writes_a_trace_through_the_c_abi(tmp_path):
     subprocess.run([str(program), str(tmp_path / "c.trace")], check=True, timeout=30)
     t = read_trace_data(tmp_path / "c.trace")
     assert t.execution == "c_user.c" and sorted(t.arrays) == ["iterations/nn", "iterations/offsets", "sort/order"]
+
+
+def test_the_python_writers_trace_is_read_by_the_debugger(tmp_path):
+    from ploc.reference.cli.debug import debugger_binary
+    from ploc.reference.io.trace_writer import TraceWriter
+    from ploc.reference.spec.errors import PlocError
+
+    try:
+        binary = debugger_binary(build=False)
+    except PlocError as e:
+        pytest.fail(f"{e}: `make test` builds it (viz/egui/build.mk)")
+    original = build(load_scene("builtin:teaching"), Config(leaves="adaptive"), impl="vectorized", record=True).trace
+    save_trace(original, tmp_path / "a.trace")
+    with TraceWriter(tmp_path / "b.trace", original.primitives, execution="TraceWriter", config=original.meta["config"]) as w:
+        w.meta["digest"] = original.meta["digest"]
+        for name, a in original.arrays.items():
+            if not name.startswith("iterations/"):
+                w.array(name, a)
+        for k in range(original.iterations):
+            w.iteration(**original.iteration(k))
+    done = subprocess.run([str(binary), str(tmp_path / "a.trace"), str(tmp_path / "b.trace"), "--first-divergence"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and "identical" in done.stdout, done.stdout + done.stderr
