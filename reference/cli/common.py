@@ -48,7 +48,10 @@ def _add_config_option(p, field: schema.Field) -> None:
 
 
 def config_from(args) -> Config:
-    """The Config the options give; a field set to `auto` keeps its default (see auto_from)."""
+    """The Config the options give; a field set to `auto` keeps its default (see auto_from). A value
+    the table refuses is named by its option: "--leaves: leaves must be ..."."""
+    from ploc.reference.spec.errors import ConfigError
+
     values = {}
     for field in schema.FIELDS:
         value = getattr(args, field.name)
@@ -57,7 +60,13 @@ def config_from(args) -> Config:
         elif field.kind == "choice":
             value = int(value)
         values[field.name] = value
-    return Config(**values)
+    try:
+        return Config(**values)
+    except ConfigError as error:
+        field = next((f for f in schema.FIELDS if str(error) == f.refusal(values[f.name])), None)
+        if field is None:
+            raise
+        raise ConfigError(f"{field.cli_options[0]}: {error}") from None
 
 
 def auto_from(args) -> tuple[str, ...]:

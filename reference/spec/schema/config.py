@@ -74,7 +74,7 @@ FIELDS: tuple[Field, ...] = (
           "\"1\" keeps one primitive per leaf (the binary tree, no collapsing); \"adaptive\" collapses "
           "subtrees bottom-up by SAH (c_I·SA·n < c_T·SA + C(L) + C(R)); an integer k >= 2 collapses every "
           "subtree of at most k primitives.",
-          "leaves must be 1, 'adaptive' or a maximum leaf size >= 1, got {value}", minimum=1, maximum=INT32_MAX),
+          "leaves must be 1, 'adaptive' or a maximum leaf size >= 1 and <= 2147483647, got {value}", minimum=1, maximum=INT32_MAX),
     Field("morton_bits", "choice", 30, "Morton code bits",
           "30 (10 bits per axis) or 63 (21 bits per axis). 63 bits cost twice the sort key width and buy "
           "fewer code collisions on large or very non-uniform scenes.",

@@ -69,7 +69,7 @@ pub fn parse_config(v: &Map<String, Value>) -> Result<Config, String> {
     let config = Config {
         radius: config_int(v, "radius", 14, 1, 2147483647, "radius must be an integer >= 1 and <= 2147483647, got {value}")? as usize,
         ties: config_enum(v, "ties", "robust", &TIES, "ties must be one of robust, paper, got {value}")?,
-        leaves: config_leaves(v, "leaves", "1", 1, 2147483647, "leaves must be 1, 'adaptive' or a maximum leaf size >= 1, got {value}")?,
+        leaves: config_leaves(v, "leaves", "1", 1, 2147483647, "leaves must be 1, 'adaptive' or a maximum leaf size >= 1 and <= 2147483647, got {value}")?,
         morton_bits: config_choice(v, "morton_bits", 30, &MORTON_BITS, "morton_bits must be 30 or 63, got {value}")? as u32,
         c_t: config_float32(v, "c_t", 3.0, "c_t must be a positive finite number, got {value}")?,
         c_i: config_float32(v, "c_i", 2.0, "c_i must be a positive finite number, got {value}")?,

@@ -185,7 +185,7 @@ fn meta_fields_are_typed() {
         (Box::new(|m| m["config"]["morton_axes"] = 3.into()), "meta.json config: morton_axes must be one of all, nonflat, got 3"),
         (Box::new(|m| m["config"]["morton_extended"] = "yes".into()), "meta.json config: morton_extended must be true or false, got 'yes'"),
         (Box::new(|m| m["config"]["c_t"] = (-3.0).into()), "meta.json config: c_t must be a positive finite number, got -3.0"),
-        (Box::new(|m| m["config"]["leaves"] = 0.into()), "meta.json config: leaves must be 1, 'adaptive' or a maximum leaf size >= 1, got 0"),
+        (Box::new(|m| m["config"]["leaves"] = 0.into()), "meta.json config: leaves must be 1, 'adaptive' or a maximum leaf size >= 1 and <= 2147483647, got 0"),
         (Box::new(|m| m["config"]["knob"] = 1.into()), "meta.json config: unknown config fields: knob"),
         (Box::new(|m| m["iterations"] = 3.into()), "meta.json says 3 iterations, iterations/offsets holds 9"),
     ];

@@ -130,7 +130,7 @@ inline bool valid_radius(int64_t v) { return v >= 1 && v <= 2147483647; }
   throw std::invalid_argument("ties must be one of robust, paper, got " + shown);
 }
 [[noreturn]] inline void refuse_leaves(const std::string& shown) {
-  throw std::invalid_argument("leaves must be 1, 'adaptive' or a maximum leaf size >= 1, got " + shown);
+  throw std::invalid_argument("leaves must be 1, 'adaptive' or a maximum leaf size >= 1 and <= 2147483647, got " + shown);
 }
 inline bool valid_leaves(int64_t v) { return v == kLeavesAdaptive || (v >= 1 && v <= 2147483647); }
 [[noreturn]] inline void refuse_morton_bits(const std::string& shown) {
