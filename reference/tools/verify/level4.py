@@ -194,7 +194,7 @@ def _check_collapse_and_bvh(t: TraceData, config: dict, factor: float | None) ->
         bad = got.astype(np.float64) != np.asarray(values, np.float64)
         if bad.any():
             v = _first(bad)
-            raise Violation("collapse.costs", f"{name} {got[v]!r}, recomputed {values[v]!r} (c_T={config['c_t']}, c_I={config['c_i']}, "
+            raise Violation("collapse.costs", f"{name} {got[v]}, recomputed {values[v]} (c_T={config['c_t']}, c_I={config['c_i']}, "
                             f"leaves={leaves})", node=v, values={name: got[v], "recomputed": values[v]}, array=f"collapse/{name}[{v}]")
     sequence = np.empty(n, np.int64)
     sequence[start[leaf_ids]] = order
