@@ -112,3 +112,18 @@ def test_a_loop_that_never_returns_is_stopped_by_the_time_limit(tmp_path):
         "    log.morton(frame, codes, order)\n", "    log.morton(frame, codes, order)\n    while True:\n        pass\n"))
     outcome = loop_judge.judge_run(__import__("runpy").run_path(str(mine))["ploc_loop"], RUNS[0], seconds=1.0)
     assert outcome.summary == "did not finish" and "did not return within 1 s" in outcome.details[0]
+
+
+def test_ploc_lesson_check_open_hands_the_first_difference_to_ploc_view(tmp_path, monkeypatch, capsys):
+    """`--open` runs the `ploc view` command the report prints (here without a display, so view
+    answers with its one-line refusal: the command reached it, at the difference's step)."""
+    from ploc.reference.cli.main import main
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    code = main(["lesson", "check", "12", str(WRONG / "lesson12_ids_count_up.py"), "--open"])
+    out, err = capsys.readouterr()
+    assert code == 1 and "FAIL builtin:teaching (r = 3" in out
+    assert "opening: ploc view " in err and "--step mutual_merges:0 --cluster 3" in err, err
+    assert "ploc view needs a display" in err
