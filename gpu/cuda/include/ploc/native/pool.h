@@ -19,6 +19,7 @@
 #pragma once
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <condition_variable>
@@ -52,6 +53,11 @@ class WorkerPool {
   // thread's job in progress: this one runs on the calling thread alone (same result).
   template <class F>
   void run(int64_t begin, int64_t end, int64_t grain, const F& f) {
+    // A process forked from this one has none of the workers (and maybe a mutex held by one).
+    if (getpid() != owner_) {
+      for (int64_t i = begin; i < end; ++i) f(i);
+      return;
+    }
     std::unique_lock<std::mutex> submit(submit_, std::try_to_lock);
     if (!submit.owns_lock() || workers_.empty()) {
       for (int64_t i = begin; i < end; ++i) f(i);
@@ -89,7 +95,7 @@ class WorkerPool {
     return (generation << kIndexBits) | static_cast<uint64_t>(index);
   }
 
-  explicit WorkerPool(int threads) {
+  explicit WorkerPool(int threads) : owner_(getpid()) {
     for (int k = 1; k < threads; ++k) workers_.emplace_back([this] { serve(); });
     for (auto& w : workers_) w.detach();
   }
@@ -136,6 +142,7 @@ class WorkerPool {
     }
   }
 
+  const pid_t owner_;  // the process whose threads these are
   std::vector<std::thread> workers_;
   std::mutex submit_;  // one job at a time
   uint64_t generation_ = 0;
