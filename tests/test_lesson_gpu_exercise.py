@@ -137,3 +137,17 @@ def test_source_lines_name_every_line_of_the_compiled_text():
         for line, (file, number) in zip(lines, origins):
             if file != "<defines>" and not line.startswith("// ----"):
                 assert (programs.SHADERS / file).read_text().split("\n")[number - 1] == line, (path.name, file, number)
+
+
+def test_ploc_lesson_check_11_through_the_cli(capsys):
+    """The CLI runs the shader's judge in the checker's child process: exit 1 and the compile error
+    at the learner's line in the JSON, exit 0 for the worked solution."""
+    import json
+
+    from ploc.reference.cli.main import main
+
+    assert main(["lesson", "check", "11", str(WRONG / "lesson11_syntax_error.comp"), "--json"]) == 1
+    report = json.loads(capsys.readouterr().out)
+    assert not report["matches"] and report["compile_errors"][0].startswith("lesson11_syntax_error.comp:63:")
+    assert main(["lesson", "check", "11", str(SOLUTIONS / "lesson11_nearest_neighbours.comp")]) == 0
+    assert "your shader matches the reference on every run" in capsys.readouterr().out
