@@ -124,6 +124,14 @@ def _read_npy_member(z: zipfile.ZipFile, info: zipfile.ZipInfo, name: str,
     return array
 
 
+def _check_ratio(info: zipfile.ZipInfo, source: str) -> None:
+    """A member over RATIO_FLOOR bytes may claim at most MAX_RATIO times its compressed size: deflate
+    never passes about 1032 to 1, so more is a forged size, refused before its memory is set aside."""
+    if info.file_size > RATIO_FLOOR:
+        ratio = info.file_size // max(info.compress_size, 1)
+        MAX_RATIO.check(ratio, source, f"member {info.filename}: compression ratio")
+
+
 def read_archive(path: str | os.PathLike, fmt: str, max_version: int) -> tuple[dict, dict[str, np.ndarray]]:
     """Read an archive of format `fmt` through the boundary; every failure is a TraceError naming the file."""
     path = regular_input(path, TraceError, f"{fmt} file")
@@ -152,15 +160,13 @@ def _read_open_archive(z: zipfile.ZipFile, source: str, fmt: str, max_version: i
                              f"only stored (0) and deflated (8) are read")
         if info.flag_bits & 0x1:
             raise TraceError(f"{source}: member {info.filename} is encrypted")
-        if info.file_size > RATIO_FLOOR:
-            MAX_RATIO.check(info.file_size // max(info.compress_size, 1), source,
-                            f"member {info.filename}: compression ratio")
         by_name[info.filename] = info
     if "meta.json" not in by_name:
         raise TraceError(f"{source}: not a {fmt} file (no meta.json member)")
     meta_info = by_name["meta.json"]
     meta_limit = MAX_META_BYTES.value
     MAX_META_BYTES.check(meta_info.file_size, source, "meta.json size")
+    _check_ratio(meta_info, source)
     meta = parse_json(_read_member_bytes(z, meta_info, meta_limit, source), f"{source}: meta.json")
     if not isinstance(meta, dict):
         raise TraceError(f"{source}: meta.json is {json_kind(meta)}, not an object")
@@ -187,5 +193,6 @@ def _read_open_archive(z: zipfile.ZipFile, source: str, fmt: str, max_version: i
         if info.file_size > nbytes + NPY_MAX_HEADER_BYTES + 16 or info.file_size < nbytes:
             raise TraceError(f"{source}: member {info.filename} claims {info.file_size} bytes for "
                              f"{dtype.str}{list(shape)} ({nbytes} data bytes)")
+        _check_ratio(info, source)
         arrays[name] = _read_npy_member(z, info, name, dtype, shape, nbytes, source)
     return meta, arrays
