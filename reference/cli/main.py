@@ -54,6 +54,18 @@ def _signals_unwind():
             signal.signal(s, handler)
 
 
+def _interrupt_behind(error: BaseException) -> BaseException | None:
+    """The interrupt an exception was raised while handling, if any: zipfile's close, for one,
+    raises ValueError when a signal stopped a member's write, and the interrupt must still win."""
+    seen = set()
+    while error is not None and id(error) not in seen:
+        seen.add(id(error))
+        if isinstance(error, (Interrupted, KeyboardInterrupt)):
+            return error
+        error = error.__context__
+    return None
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, with a usage error as one line like every other error (exit 2)."""
 
@@ -91,9 +103,15 @@ def main(argv: list[str] | None = None) -> int:
     _safe_streams()
     from ploc.reference.io.files import guarding_inputs, remove_temporaries
     try:
-        with _signals_unwind(), guarding_inputs():
-            args = parser().parse_args(argv)
-            return args.run(args)
+        try:
+            with _signals_unwind(), guarding_inputs():
+                args = parser().parse_args(argv)
+                return args.run(args)
+        except Exception as e:  # a library's clean-up that failed because a signal cut it short
+            behind = _interrupt_behind(e)
+            if behind is None:
+                raise
+            raise behind from None
     except Interrupted as e:
         remove_temporaries()
         print(f"ploc: interrupted ({e})", file=sys.stderr)

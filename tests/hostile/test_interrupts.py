@@ -71,3 +71,29 @@ def test_an_interrupt_at_any_moment_is_one_line_and_leaves_nothing(tmp_path):
         assert stderr.strip().splitlines() == ["ploc: interrupted (SIGINT)"], f"delay {delay}: {stderr}"
         assert left in ([], ["out.trace"]), f"delay {delay}: left {left}"  # complete, or nothing
     assert interrupted >= len(DELAYS) - 2, "the work ended before most signals: make it longer"
+
+
+def test_an_interrupt_that_breaks_a_library_clean_up_still_wins(tmp_path, monkeypatch):
+    """zipfile's close raises ValueError when a signal stopped a member's write (its handle is
+    still open): the user must still see the interrupt, not an "internal error"."""
+    import zipfile
+
+    from ploc.reference.cli.main import Interrupted
+    from tests.hostile.harness import run_cli
+
+    left_open = []
+
+    def cut_short(self, name, data, *args, **kwargs):
+        handle = self.open(name if isinstance(name, str) else name.filename, "w")
+        handle.write(b"x")
+        left_open.append((handle, self))
+        raise Interrupted(signal.SIGHUP)  # as the CLI's handler raises it, mid-write
+
+    monkeypatch.setattr(zipfile.ZipFile, "writestr", cut_short)
+    outcome = run_cli(["trace", "builtin:teaching", "--impl", "vectorized", "-o", str(tmp_path / "t.trace")], tmp_path)
+    for handle, archive in left_open:  # close what the simulated signal left open (its file is gone)
+        handle.close()
+        archive.close()
+    assert outcome.code == 128 + signal.SIGHUP, outcome.stderr
+    assert outcome.stderr.strip().splitlines() == ["ploc: interrupted (SIGHUP)"]
+    assert outcome.created == []
