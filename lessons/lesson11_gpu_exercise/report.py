@@ -38,7 +38,7 @@ class ShaderCheck:
         lines = [f"lesson {self.lesson}: checking {self.function} from {self.file} against the reference"]
         if self.problem:
             return "\n".join(lines + [f"  FAIL {self.problem}", "not yet: fix the first error above, then check again"])
-        lines.append("  ok   compiles (OpenGL 4.3, with every window size the build uses)")
+        lines.append("  ok   compiles (OpenGL 4.3, with the window sizes of the runs below)")
         lines.append("  whole GL builds with your shader (trace against the reference's trace):")
         explained = 0  # the first failures in full; the later ones by their first line
         for c in self.cases:
