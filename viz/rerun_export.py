@@ -50,43 +50,47 @@ def export(trace, path, max_items: int = MAX_ITEMS) -> dict:
     # which on a full disk can block `flush` forever with signals held off, and reports no file name.
     rec = rr.RecordingStream("ploc-lab", recording_id=trace.meta["digest"][:32])
     memory = rec.memory_recording()
+    try:
 
-    def log(entity, archetype, static=False):
-        rec.log(entity, archetype, static=static)
-        entities.add(entity)
+        def log(entity, archetype, static=False):
+            rec.log(entity, archetype, static=static)
+            entities.add(entity)
 
-    tris = trace.arrays.get("scene/triangles")
-    if tris is not None:
-        log("scene/mesh", rr.Mesh3D(vertex_positions=tris.reshape(-1, 3),
-                                    triangle_indices=np.arange(3 * len(tris), dtype=np.uint32).reshape(-1, 3),
-                                    albedo_factor=[200, 200, 200, 120]), static=True)
-    for index, step in enumerate(steps(trace)):
-        rec.set_time("step", sequence=index)
-        log("ploc/step", rr.TextLog(describe(trace, step)))
-        if step.iteration is None:
-            count = trace.primitives if step.name in (MORTON_CODES, SORT) else int((trace.bvh().left < 0).sum())
-            log("ploc/clusters", rr.Scalars(float(count)))
-            continue
-        k = step.iteration
-        ids = d.clusters(k)
-        log("ploc/clusters", rr.Scalars(float(len(ids) if step.name != COMPACTION else len(d.clusters(k + 1)))))
-        if step.name == NEAREST_NEIGHBOURS:
-            shown = _subsample(np.arange(len(ids)), max_items)
-            lo, hi = d.lo[ids[shown]], d.hi[ids[shown]]
-            log("ploc/clusters_3d", rr.Boxes3D(mins=lo, sizes=hi - lo, class_ids=shown.astype(np.uint16) % 65535))
-            nn = trace.iteration(k)["nn"]
-            centres = d.centres(ids)
-            log("ploc/neighbours", rr.Arrows3D(origins=centres[shown], vectors=centres[nn[shown]] - centres[shown],
-                                               colors=[80, 80, 80]))
-        elif step.name == MUTUAL_MERGES:
-            lower = _subsample(d.mutual(k), max_items)
-            nn = trace.iteration(k)["nn"]
-            centres = d.centres(ids)
-            log("ploc/mutual_pairs", rr.LineStrips3D(np.stack([centres[lower], centres[nn[lower]]], 1),
-                                                     colors=[214, 39, 40]))
-            new = trace.iteration(k)["new_node"][lower]
-            log("ploc/new_nodes", rr.Boxes3D(mins=d.lo[new], sizes=d.hi[new] - d.lo[new], colors=[214, 39, 40]))
-    rec.flush()
+        tris = trace.arrays.get("scene/triangles")
+        if tris is not None:
+            log("scene/mesh", rr.Mesh3D(vertex_positions=tris.reshape(-1, 3),
+                                        triangle_indices=np.arange(3 * len(tris), dtype=np.uint32).reshape(-1, 3),
+                                        albedo_factor=[200, 200, 200, 120]), static=True)
+        for index, step in enumerate(steps(trace)):
+            rec.set_time("step", sequence=index)
+            log("ploc/step", rr.TextLog(describe(trace, step)))
+            if step.iteration is None:
+                count = trace.primitives if step.name in (MORTON_CODES, SORT) else int((trace.bvh().left < 0).sum())
+                log("ploc/clusters", rr.Scalars(float(count)))
+                continue
+            k = step.iteration
+            ids = d.clusters(k)
+            log("ploc/clusters", rr.Scalars(float(len(ids) if step.name != COMPACTION else len(d.clusters(k + 1)))))
+            if step.name == NEAREST_NEIGHBOURS:
+                shown = _subsample(np.arange(len(ids)), max_items)
+                lo, hi = d.lo[ids[shown]], d.hi[ids[shown]]
+                log("ploc/clusters_3d", rr.Boxes3D(mins=lo, sizes=hi - lo, class_ids=shown.astype(np.uint16) % 65535))
+                nn = trace.iteration(k)["nn"]
+                centres = d.centres(ids)
+                log("ploc/neighbours", rr.Arrows3D(origins=centres[shown], vectors=centres[nn[shown]] - centres[shown],
+                                                   colors=[80, 80, 80]))
+            elif step.name == MUTUAL_MERGES:
+                lower = _subsample(d.mutual(k), max_items)
+                nn = trace.iteration(k)["nn"]
+                centres = d.centres(ids)
+                log("ploc/mutual_pairs", rr.LineStrips3D(np.stack([centres[lower], centres[nn[lower]]], 1),
+                                                         colors=[214, 39, 40]))
+                new = trace.iteration(k)["new_node"][lower]
+                log("ploc/new_nodes", rr.Boxes3D(mins=d.lo[new], sizes=d.hi[new] - d.lo[new], colors=[214, 39, 40]))
+        rec.flush()
+    except BaseException:
+        memory.drain_as_bytes()  # dropped unread, rerun would warn on stderr at exit (an interrupt is one line)
+        raise
     recording = memory.drain_as_bytes()
     with atomic_path(path) as tmp:
         write_bytes(tmp, recording, path)

@@ -97,3 +97,31 @@ def test_an_interrupt_that_breaks_a_library_clean_up_still_wins(tmp_path, monkey
     assert outcome.code == 128 + signal.SIGHUP, outcome.stderr
     assert outcome.stderr.strip().splitlines() == ["ploc: interrupted (SIGHUP)"]
     assert outcome.created == []
+
+
+def test_an_interrupt_during_the_rerun_export_is_one_line(tmp_path):
+    """The recording is made in memory: an interrupt drops it without rerun's own warning on stderr."""
+    pytest.importorskip("rerun")
+    from ploc.reference import Config, build, load_scene
+    from ploc.reference.io import save_trace
+
+    trace = tmp_path / "in.trace"
+    save_trace(build(load_scene("builtin:random:n=30000,seed=1"), Config(), impl="native", record=True).trace, trace)
+    out = tmp_path / "out"
+    out.mkdir()
+    module, function = entry_point()
+    script = f"import sys\nfrom {module} import {function}\nsys.exit({function}())\n"
+    child = subprocess.Popen([sys.executable, "-c", script, "rerun", str(trace), "-o", str(out / "o.rrd")],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    while not _caught(child.pid, signal.SIGTERM) and child.poll() is None:
+        time.sleep(0.001)
+    time.sleep(1.5)  # past the imports (rerun's take about a second): inside the export
+    sent = child.poll() is None
+    if sent:
+        child.send_signal(signal.SIGINT)
+    stderr = child.communicate(timeout=60)[1].decode()
+    if sent:
+        assert child.returncode == 130 and stderr.strip().splitlines() == ["ploc: interrupted (SIGINT)"], stderr
+        assert sorted(p.name for p in out.iterdir()) in ([], ["o.rrd"])
+    else:
+        assert child.returncode == 0, stderr
