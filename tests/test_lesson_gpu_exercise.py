@@ -59,7 +59,12 @@ def test_every_wrong_shader_fails_and_says_why(name):
     # The reference's run is saved in a folder of this check's own, with the commands that open it.
     saved = Path(result.traces["reference"])
     assert saved.is_file() and saved.parent.name.startswith("ploc-lesson-11-")
-    assert f"ploc view {saved} --step nearest_neighbours:" in report
+    opened = result.traces["open"]
+    assert opened[:2] == ["ploc", "view"] and " ".join(opened) in report and "--step" in opened
+    if "yours" in result.traces:  # a run that finished: the learner's whole trace, at the first difference
+        from ploc.reference.io.traces import load_trace
+
+        assert opened[2] == result.traces["yours"] and load_trace(opened[2]).iterations > 0
 
 
 def test_the_float32_runs_catch_a_search_that_decides_in_double():

@@ -51,12 +51,12 @@ class ShaderCheck:
             at = f" --step {t['step']} --cluster {t['cluster']}" if "step" in t else ""
             if "yours" in t:
                 lines.append(f"  the first failing run ({t['case']}) is saved: yours {t['yours']}, the reference's "
-                             f"{t['reference']}; open the difference with")
+                             f"{t['reference']}; open the first difference with (or add --open to this check)")
                 lines.append(f"       ploc view {t['yours']}{at}")
                 lines.append(f"       ploc debug {t['reference']} {t['yours']}{at}")
             else:
                 lines.append(f"  your run on {t['case']} stopped there; the reference's run is saved as "
-                             f"{t['reference']}: see what it does at that step with")
+                             f"{t['reference']}: see what it does at that step with (or add --open to this check)")
                 lines.append(f"       ploc view {t['reference']}{at}")
         verdict = ("your shader matches the reference on every run, bit for bit" if self.matches else
                    "not yet: the first difference above is where your search and the reference part ways")

@@ -108,11 +108,15 @@ class Stop(Exception):
 
 
 class _Watch(TraceRecorder):
-    """A TraceRecorder that checks each iteration of the learner's run against the reference's."""
+    """A TraceRecorder that compares each iteration of the learner's run with the reference's. It
+    keeps the first difference (`first`) and lets the build go on, so the run ends as a whole trace
+    to open at that difference; it stops the build only where going on would read outside the
+    cluster array (a neighbour outside the window) or never end (an iteration without a merge)."""
 
     def __init__(self, reference: Trace, config: Config) -> None:
         super().__init__()
         self.reference, self.config = reference, config
+        self.first: Stop | None = None
 
     def iteration(self, clusters, nn, distance, new_node, next_position) -> None:
         k = len(self._iterations)
@@ -120,7 +124,7 @@ class _Watch(TraceRecorder):
         r = self.config.radius_at(k)
         slots = np.arange(c)
         outside = (nn < np.maximum(0, slots - r)) | (nn > np.minimum(c - 1, slots + r)) | (nn == slots)
-        if k < self.reference.iterations:
+        if self.first is None and k < self.reference.iterations:
             ref = self.reference.iteration(k)
             if len(ref["nn"]) == c:
                 for name, mine, theirs in (("nn", nn, ref["nn"]), ("distance", distance, ref["distance"])):
@@ -128,18 +132,22 @@ class _Watch(TraceRecorder):
                     differ = mine.view(np.uint32) != theirs.view(np.uint32) if name == "distance" else mine != theirs
                     if differ.any():
                         i = int(np.flatnonzero(differ)[0])
-                        raise Stop(k, i, name, mine[i].item(), theirs[i].item())
+                        self.first = Stop(k, i, name, mine[i].item(), theirs[i].item())
+                        break
         if outside.any():
             i = int(np.flatnonzero(outside)[0])
-            raise Stop(k, i, "nn", int(nn[i]), None, f"slot {int(nn[i])} is no candidate of slot {i}: its window is "
-                                                     f"{max(0, i - r)} .. {min(c - 1, i + r)} without {i} itself")
+            raise self.first or Stop(k, i, "nn", int(nn[i]), None, f"slot {int(nn[i])} is no candidate of slot {i}: "
+                                                                   f"its window is {max(0, i - r)} .. "
+                                                                   f"{min(c - 1, i + r)} without {i} itself")
         if c > 1 and not (np.asarray(new_node) >= 0).any():
-            raise Stop(k, 0, "nn", None, None, f"iteration {k} merged no pair of clusters, so the build would never end")
+            raise self.first or Stop(k, 0, "nn", None, None,
+                                     f"iteration {k} merged no pair of clusters, so the build would never end")
         super().iteration(clusters, nn, distance, new_node, next_position)
 
 
 def learner_run(text: str, primitives: np.ndarray, config: Config, reference: Trace):
-    """The GL build with the learner's search: ("trace", Trace), ("stop", Stop) or ("error", message)."""
+    """The GL build with the learner's search: ("trace", Trace), ("differs", (Stop, Trace)) for a run
+    that finished after a first difference, ("stop", Stop) for one that could not, or ("error", message)."""
     from ploc.gpu.gl import programs
     from ploc.gpu.gl.build import build_gl
     from ploc.reference.tools.build import primitive_boxes
@@ -153,7 +161,8 @@ def learner_run(text: str, primitives: np.ndarray, config: Config, reference: Tr
     except RuntimeError as e:
         return "error", str(e)
     triangles = primitives if primitives.shape[1] == 3 else None
-    return "trace", watch.finish("gl", config, out.bvh, triangles)
+    trace = watch.finish("gl", config, out.bvh, triangles)
+    return ("trace", trace) if watch.first is None else ("differs", (watch.first, trace))
 
 
 def run_all(text: str, jobs: list, seconds: float = RUN_SECONDS) -> tuple[list, str | None]:
@@ -251,7 +260,7 @@ def explain(stop: Stop, reference: Trace, config: Config, formula: str = SHADER_
     lines.append(f"d({i}, {ref_j}) = {_bits(dref)} is smaller than d({i}, {j}) = {_bits(dj)}")
     if (exact_j < exact_ref) != (dj < dref):
         return lines + [f"in exact arithmetic slot {j} is nearer ({exact_j!r} against {exact_ref!r}); in float32 it "
-                        f"is not: PLOC decides on the float32 distances, {formula}"]
+                        f"is not: PLOC decides on the float32 distances ({formula})"]
     if ref_j in (i - r, i + r, max(0, i - r), min(c - 1, i + r)):
         lines.append(f"slot {ref_j} is at an end of the window: does your loop reach both ends, i - r and i + r "
                      "(clamped to 0 .. c - 1)?")
@@ -314,12 +323,13 @@ def judge_shader(path: Path, runs: tuple[Run, ...], seconds: float = RUN_SECONDS
             results.append(Outcome(run, False, "not run", [why or "the check stopped before this run"], None, reference))
             continue
         kind, value = outcome
-        if kind == "stop":
-            at = f"iteration {value.iteration}, step nearest_neighbours, cluster {value.slot}"
-            summary = f"first divergence at {at}: {value.field} differs" if value.reference is not None or \
-                value.yours is not None else f"stopped at {at}"
-            results.append(Outcome(run, False, summary, explain(value, reference, run.config), None, reference,
-                                   (value.iteration, value.slot)))
+        if kind in ("stop", "differs"):
+            stop, trace = (value, None) if kind == "stop" else value
+            at = f"iteration {stop.iteration}, step nearest_neighbours, cluster {stop.slot}"
+            summary = f"first divergence at {at}: {stop.field} differs" if stop.reference is not None or \
+                stop.yours is not None else f"stopped at {at}"
+            results.append(Outcome(run, False, summary, explain(stop, reference, run.config), trace, reference,
+                                   (stop.iteration, stop.slot)))
         elif kind == "error":
             results.append(Outcome(run, False, "the GL build failed", [value], None, reference))
         else:
@@ -352,7 +362,10 @@ def save_runs(outcomes: list[Outcome], out: Path | None) -> dict:
         failing.trace.meta["execution"] = "lesson 11: your nearest_neighbours.comp"
         save_trace(failing.trace, out)
         saved["yours"] = str(out)
+    at = []
     if failing.at is not None:
         k, slot = failing.at
         saved["step"], saved["cluster"] = f"nearest_neighbours:{k}", slot
+        at = ["--step", saved["step"], "--cluster", str(slot)]
+    saved["open"] = ["ploc", "view", saved.get("yours", str(reference_path)), *at]
     return saved
