@@ -35,7 +35,10 @@ ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run"]
-LESSON_PAGES = [f"lessons/{p.parent.name}.html" for p in sorted(ROOT.glob("lessons/[0-9]*/lesson.md"))]
+# lessons/lessonNN_slug/lesson.md is the page lessons/NN_slug.html (ploc.lessons.Lesson.name).
+LESSON_PAGES = [f"lessons/{p.parent.name.removeprefix('lesson')}.html"
+                for p in sorted(ROOT.glob("lessons/lesson[0-9][0-9]_*/lesson.md"))]
+assert len(LESSON_PAGES) >= 10, f"the lesson pages were not found: {LESSON_PAGES}"
 # use_directory_urls is off (pages are NAME.html), so the links also work from file://.
 PAGES = ["index.html", "quickstart.html", "lessons/index.html", *LESSON_PAGES,
          "executions.html", "trace-format.html", "reference/cli.html", "reference/api-reference.html",
@@ -377,7 +380,10 @@ IMAGE = re.compile(r"!\[(?P<alt>[^\]]*)\]\((?P<src>[^)\s]+)\)")
 
 def page_sources() -> list[tuple[Path, str]]:
     """(source file, its URL path in the site) of every lesson page and of the docs pages."""
-    rows = [(p, f"lessons/{p.parent.name}.html") for p in sorted(ROOT.glob("lessons/[0-9]*/lesson.md"))]
+    from ploc.lessons import LESSONS
+
+    rows = [(x.page, f"lessons/{x.name}.html") for x in LESSONS]
+    assert rows, "no lesson pages found"
     for p in sorted((ROOT / "docs").rglob("*.md")):
         rel = p.relative_to(ROOT / "docs")
         if rel.parts[0] not in ("generated", "tools"):
@@ -469,7 +475,9 @@ def test_captions_agree_with_the_runs_that_made_the_figures(site):
     # Lesson 7's two steppers: 12 copies, 11 iterations (paper), 4 (robust): each number checked.
     assert checked >= 4, f"only {checked} stepper numbers checked: the ties steppers' text lost its numbers?"
     # Lesson 4's table and its figure: the caption names the slots the table prints.
-    lesson4 = (ROOT / "lessons" / "04_the_ploc_loop" / "lesson.md").read_text()
+    from ploc import lessons
+
+    lesson4 = lessons.get(4).page.read_text()
     import contextlib
     import io
 

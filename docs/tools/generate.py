@@ -92,7 +92,11 @@ def checker_reports(out: Path) -> list[Path]:
         if lesson.exercise is None or lesson.exercise.quoted_wrong is None:
             continue
         wrong = ploc.lessons.ROOT / "solutions" / "wrong" / lesson.exercise.quoted_wrong  # the one its page quotes
-        report = check(lesson.number, wrong.relative_to(ROOT)).report()
+        # Its picture beside the report, named by a path that is the same on every build.
+        picture = out / "lessons" / f"check-{lesson.number:02d}-wrong.png"
+        shown = Path(os.path.relpath(picture, ROOT)) if picture.is_relative_to(ROOT) else picture
+        report = check(lesson.number, wrong.relative_to(ROOT), figure=ROOT / shown).report().replace(
+            str(ROOT / shown), str(shown))
         path = out / "lessons" / f"check-{lesson.number:02d}-wrong.txt"
         with atomic_path(path) as tmp:
             tmp.write_text(report + "\n")

@@ -289,7 +289,7 @@ def lessons_directive() -> str:
     rows = ["| # | lesson | exercise (`ploc lesson check N FILE`) |", "|---|---|---|"]
     for x in LESSONS:
         ex = "–" if x.exercise is None else f"`{x.exercise.function}()`: {escape(x.exercise.summary)}"
-        rows.append(f"| {x.number} | [{x.title}]({x.folder.name}.md) | {ex} |")
+        rows.append(f"| {x.number} | [{x.title}]({x.name}.md) | {ex} |")
     return "\n".join(rows)
 
 
