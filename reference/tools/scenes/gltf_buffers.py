@@ -93,7 +93,7 @@ def read_relative(uri: str, folder: Path, where: str, length: int):
         raise SceneError(f"{where}: file {str(path)!r} not found") from None
     except OSError as error:
         raise SceneError(f"{where}: cannot open {str(path)!r} ({error.strerror or error})") from None
-    with os.fdopen(fd, "rb") as handle:
+    with os.fdopen(fd, "rb"):  # closes fd on every path; the map keeps its own reference to the file
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):
             raise SceneError(f"{where}: {str(path)!r} is not a regular file (a FIFO, socket or device is never read)")

@@ -170,7 +170,7 @@ def read_ply(file: Path, source: str) -> np.ndarray:
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         try:
-            data = _read(plyfile, file, source, fmt, header_lines)
+            data = _read(plyfile, file, source, fmt, header_lines, elements)
         except plyfile.PlyElementParseError as error:
             if error.message == "early end-of-file" and error.element is not None and fmt == "ascii":
                 raise SceneError(f"{source}: line {first_line[error.element.name] + error.row - 1}: the file ends "
@@ -203,7 +203,7 @@ def read_ply(file: Path, source: str) -> np.ndarray:
     return gather(positions, faces, source)
 
 
-def _read(plyfile, file: Path, source: str, fmt: str, header_lines: int):
+def _read(plyfile, file: Path, source: str, fmt: str, header_lines: int, elements: list[PlyElement]):
     if fmt == "ascii":
         with open(file, "rb") as raw:
             text = _BoundedText(raw, encoding="ascii", newline="")
@@ -212,19 +212,14 @@ def _read(plyfile, file: Path, source: str, fmt: str, header_lines: int):
             data = plyfile.PlyData.read(text)
             text.detach()
             return data
-    lists = {p.name: 3 for p in _face_list_properties(plyfile, file)}
+    lists = {words[3]: 3 for name, _, properties in elements if name == "face"
+             for words in properties if words[:1] == ["list"] and len(words) > 3}
     try:
         return plyfile.PlyData.read(str(file), mmap="c", known_list_len={"face": lists})
     except plyfile.PlyElementParseError as error:
         if error.message != "unexpected list length":
             raise
     return plyfile.PlyData.read(str(file), mmap=False)  # faces of several sizes: row by row
-
-
-def _face_list_properties(plyfile, file: Path):
-    with open(file, "rb") as handle:
-        header = plyfile.PlyData._parse_header(handle)
-    return [p for p in header["face"].properties if isinstance(p, plyfile.PlyListProperty)]
 
 
 def _triangles(face, source: str, where, vertex_count: int) -> np.ndarray:

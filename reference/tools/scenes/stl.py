@@ -64,9 +64,9 @@ def read_stl(file: Path, source: str) -> np.ndarray:
 
 
 # What each state of the ASCII grammar expects next, and the state it leads to.
-OUTSIDE, SOLID, FACET, LOOP, VERTICES, END_LOOP, END_FACET = range(7)
+OUTSIDE, SOLID, FACET, LOOP, END_FACET = range(5)
 EXPECTED = {OUTSIDE: "solid", SOLID: "facet normal or endsolid", FACET: "outer loop",
-            LOOP: "vertex", END_LOOP: "endloop", END_FACET: "endfacet"}
+            LOOP: "vertex or endloop", END_FACET: "endfacet"}
 
 
 def _read_ascii(handle, source: str) -> np.ndarray:
