@@ -141,6 +141,7 @@ def _known_impls(names: list[str]) -> list[str]:
 def run_paper_scale(args) -> int:
     """`ploc bench --paper-scale`: one run, tables on stdout, paper_scale.json and the plots in --out."""
     import os
+    import time
 
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # as run_bench: before OpenMP loads
     from ploc.reference.cli.common import check_outputs
@@ -160,9 +161,13 @@ def run_paper_scale(args) -> int:
     if args.impl:
         _known_impls(args.impl)
         baselines = tuple(b for b in baselines if b[1] in args.impl)
-    specs = [paper_scale.parse_scene(s) for s in args.scenes] if args.scenes else list(paper_scale.SCENES)
     check_outputs((args.markdown, "--markdown"))
     out = Path(args.out if args.out != "out/bench" else "out/paper-scale")
+    if args.from_json:  # tables and plots again, with the model applied again; nothing measured
+        doc = paper_scale.read_json(args.from_json)
+        return _paper_scale_outputs(args, paper_scale, out, doc["machine"], doc["settings"],
+                                    paper_scale.remodel(doc["results"]), write=False)
+    specs = [paper_scale.parse_scene(s) for s in args.scenes] if args.scenes else list(paper_scale.SCENES)
     method_list = paper_scale.method_list(radii, baselines, parse_constants(args.sah))
     missing = paper_scale.unavailable(method_list)
     if missing:
@@ -181,6 +186,8 @@ def run_paper_scale(args) -> int:
 
             def progress(scene, method):
                 bar.update(task, description=f"{scene.name}: {method.label}")
+                if not console.is_terminal:  # a log file gets one line per method
+                    console.print(f"{time.strftime('%H:%M:%S')} {scene.name}: {method.label}", highlight=False)
 
             rows += paper_scale.measure_scene(scene, method_list, repeats, progress)
             bar.advance(task, len(method_list))
@@ -188,15 +195,19 @@ def run_paper_scale(args) -> int:
     settings = {"repeats": repeats, "radii": radii, "scenes": [f"{n}:{c}" for n, c in specs],
                 "frame": list(paper_scale.FRAME), "sample_width": paper_scale.SAMPLE_WIDTH,
                 "sah_constants": list(parse_constants(args.sah))}
-    json_path = paper_scale.write_json(out / "paper_scale.json", info, settings, rows, {})
-    pictures = [] if args.no_plots else paper_scale.write_plots(rows, info, out)
+    return _paper_scale_outputs(args, paper_scale, out, info, settings, rows, write=True)
+
+
+def _paper_scale_outputs(args, paper_scale, out, info, settings, rows, write: bool) -> int:
+    written = [paper_scale.write_json(out / "paper_scale.json", info, settings, rows, {})] if write else []
+    written += [] if args.no_plots else paper_scale.write_plots(rows, info, out)
     table = paper_scale.markdown(rows)
     if args.markdown:
         from ploc.reference.io.files import atomic_path
         with atomic_path(args.markdown) as tmp:
             tmp.write_text(table + "\n")
     print(table)
-    print(f"wrote {json_path}" + "".join(f"\nwrote {p}" for p in pictures))
+    print("\n".join(f"wrote {p}" for p in written))
     problems = paper_scale.failures(rows)
     for line in problems:
         print(f"ploc bench: check failed: {line}", file=sys.stderr)

@@ -23,7 +23,7 @@ pixel with a GPU path tracer. Here:
   mean ray cost c_T·node visits + c_I·triangle tests (deterministic) and the trace seconds;
 - the ray cost model scales that to a frame of FRAME pixels: render seconds = rays of the frame
   x the tree's mean ray cost x seconds per unit of ray cost, the last one constant per scene
-  (the run's total trace seconds over its total ray cost), so the trees differ by their ray cost
+  (measured on the sample traces, model_time_to_image), so the trees differ by their ray cost
   alone and the timing noise of one trace does not reorder them;
 - time to image = build seconds + render seconds. The measured sample-image times are in the
   JSON beside the model's.
@@ -120,6 +120,7 @@ def measure_scene(scene, methods: list[Method], repeats: int, progress=None) -> 
         run = executions.get(method.impl).load()
         times, cpu, digests = [], [], set()
         for _ in range(repeats):
+            output = None  # the previous repeat's tree goes before the next is built: one tree alive at a time
             start, cpu_start = time.perf_counter(), _cpu_seconds()
             output = run(boxes, method.config, None, None)
             times.append(time.perf_counter() - start)
@@ -147,10 +148,31 @@ def measure_scene(scene, methods: list[Method], repeats: int, progress=None) -> 
             primary = len(rays[budget]["primary"][0])
             row["sample_image"][budget] = {"spp": spp, "rays": count, "rays_per_sample": count / primary,
                                            "trace_seconds": seconds, "ray_cost": cost / count}
+        row["peak_rss_bytes"] = _peak_rss_bytes()
         rows.append(row)
-        del output, bvh
+        del output, bvh, hits
+        _release_freed_memory()
     model_time_to_image(rows)
     return rows
+
+
+def _peak_rss_bytes() -> int:
+    """This process's high-water resident memory so far (Linux reports KiB)."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def _release_freed_memory() -> None:
+    """Hand freed heap memory back to the system (glibc's malloc_trim), so a long run on a shared
+    machine holds only what it uses; elsewhere a no-op."""
+    import ctypes
+    import ctypes.util
+
+    try:
+        ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def _cpu_seconds() -> float:
@@ -162,16 +184,21 @@ def _cpu_seconds() -> float:
 
 
 def model_time_to_image(rows: list[dict]) -> None:
-    """Adds time_to_image per budget: build + the frame's rays x ray cost x the scene's seconds
-    per unit of ray cost (module docstring)."""
-    budgets = list(image.BUDGETS)
-    work = sum(r["sample_image"][b]["rays"] * r["sample_image"][b]["ray_cost"] for r in rows for b in budgets)
-    seconds = sum(r["sample_image"][b]["trace_seconds"] for r in rows for b in budgets)
-    per_unit = seconds / work if work else 0.0
+    """Adds time_to_image per budget to one scene's rows: build + the frame's rays x ray cost x the
+    scene's seconds per unit of ray cost (module docstring). That constant is the slope between
+    the two budgets' sample traces, summed over the trees: (Σ seconds at 128 spp - Σ at 8 spp) /
+    (Σ ray cost at 128 spp - Σ at 8 spp), so the traversal's fixed cost per call (setting up the
+    tree, the same at either budget) is not charged per ray."""
+    low, high = image.BUDGETS
+    work = {b: sum(r["sample_image"][b]["rays"] * r["sample_image"][b]["ray_cost"] for r in rows) for b in (low, high)}
+    seconds = {b: sum(r["sample_image"][b]["trace_seconds"] for r in rows) for b in (low, high)}
+    per_unit = (seconds[high] - seconds[low]) / (work[high] - work[low]) if work[high] > work[low] else 0.0
+    if per_unit <= 0:  # timing noise larger than the difference: fall back to the plain ratio
+        per_unit = (seconds[low] + seconds[high]) / (work[low] + work[high]) if work[low] + work[high] else 0.0
     pixels = FRAME[0] * FRAME[1]
     for r in rows:
         r["time_to_image"] = {"frame": list(FRAME), "seconds_per_ray_cost_unit": per_unit}
-        for b in budgets:
+        for b in (low, high):
             s = r["sample_image"][b]
             frame_rays = pixels * s["spp"] * s["rays_per_sample"]
             render = frame_rays * s["ray_cost"] * per_unit
@@ -179,6 +206,29 @@ def model_time_to_image(rows: list[dict]) -> None:
             r["time_to_image"][b] = {"spp": s["spp"], "frame_rays": frame_rays, "render_seconds": render,
                                      "total_seconds": r["build_seconds"] + render,
                                      "measured_render_seconds": measured}
+
+
+def remodel(rows: list[dict]) -> list[dict]:
+    """The time-to-image model applied again, scene by scene (a JSON file re-rendered)."""
+    for scene in dict.fromkeys(r["scene"] for r in rows):
+        model_time_to_image([r for r in rows if r["scene"] == scene])
+    return rows
+
+
+def read_json(path) -> dict:
+    """A paper_scale.json through the reading boundary, checked for what the tables and plots use."""
+    from ploc.reference.io.files import read_json as read
+    from ploc.reference.spec.errors import TraceError
+
+    doc = read(path, TraceError)
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT or doc.get("version") != VERSION:
+        raise TraceError(f"{path}: not a {FORMAT} version {VERSION} file")
+    needed = ("scene", "method", "family", "primitives", "sah_cost", "build_seconds", "build_cpu_seconds",
+              "sample_image", "valid", "deterministic")
+    for i, row in enumerate(doc.get("results") if isinstance(doc.get("results"), list) else [None]):
+        if not isinstance(row, dict) or any(k not in row for k in needed):
+            raise TraceError(f"{path}: results[{i}] lacks one of {', '.join(needed)}")
+    return doc
 
 
 def failures(rows: list[dict]) -> list[str]:

@@ -120,13 +120,13 @@ inline AtrbvhTree atrbvh(const Hierarchy& h, int t, int passes, float c_t, float
       hi[3 * v + a] = std::max(hi[3 * left[v] + a], hi[3 * right[v] + a]);
     }
   }
-#pragma omp parallel for
+#pragma omp parallel for if (m > PARALLEL)
   for (int64_t v = 0; v < m; ++v) area[v] = surface_area(&lo[3 * v], &hi[3 * v]);
   Vec<int64_t> size(m);
   Vec<int> height(m);
   Vec<i32> schedule(n - 1);
   for (int pass = 0; pass < passes; ++pass) {
-#pragma omp parallel for
+#pragma omp parallel for if (n > PARALLEL)
     for (int64_t k = n - 1; k < m; ++k) cost[k] = c_i * area[k];
     breadth_first();
     for (int64_t k = m - 1; k >= 0; --k) {
@@ -145,7 +145,7 @@ inline AtrbvhTree atrbvh(const Hierarchy& h, int t, int passes, float c_t, float
     for (size_t begin = 0; begin < schedule.size();) {
       size_t end = begin;
       while (end < schedule.size() && height[schedule[end]] == height[schedule[begin]]) ++end;
-#pragma omp parallel for schedule(dynamic, 256) reduction(+ : restructured)
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : restructured) if (end - begin > 256)
       for (int64_t g = static_cast<int64_t>(begin); g < static_cast<int64_t>(end); ++g) {
         const i32 v = schedule[g];
         cost[v] = (c_t * area[v] + cost[left[v]]) + cost[right[v]];

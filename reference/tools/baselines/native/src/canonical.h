@@ -60,7 +60,7 @@ inline Tree canonical_binary(const Vec<i32>& left, const Vec<i32>& right,
   const int64_t n = boxes.n, m = 2 * n - 1;
   const auto is_leaf = [n](int64_t v) { return v >= n - 1 && v < 2 * n - 1; };
   Vec<i32> kids(2 * left.size());  // (left, right) side by side: one cache line per node
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > PARALLEL)
   for (int64_t v = 0; v < static_cast<int64_t>(left.size()); ++v) kids[2 * v] = left[v], kids[2 * v + 1] = right[v];
   Vec<i32> old(m);  // the builder's id of each canonical id
   Vec<int64_t> offset;
@@ -91,7 +91,7 @@ inline Tree canonical_binary(const Vec<i32>& left, const Vec<i32>& right,
   }
   t.levels.pop_back();  // the last range was empty
   exclusive_scan(m, [&](int64_t k) { return int64_t(is_leaf(old[k])); }, offset);  // leaf ranks
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > PARALLEL)
   for (int64_t k = 0; k < m; ++k) {
     const int64_t v = old[k];
     if (is_leaf(v)) {
@@ -166,7 +166,7 @@ inline Tree collapse(const Tree& b, float scale, float c_t, float c_i, int max_l
     }
   }
   Vec<i32> left_to_right(b.prims.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (m > PARALLEL)
   for (int64_t v = 0; v < m; ++v)
     if (b.left[v] < 0) left_to_right[start[v]] = b.prims[b.first[v]];
   Vec<i32> new_id, first;
@@ -181,7 +181,7 @@ inline Tree collapse(const Tree& b, float scale, float c_t, float c_i, int max_l
   t.first.resize(kept);
   t.count.resize(kept);
   t.prims.resize(b.prims.size());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (m > PARALLEL)
   for (int64_t v = 0; v < m; ++v) {
     if (state[v] == INVALID) continue;
     const i32 u = new_id[v];

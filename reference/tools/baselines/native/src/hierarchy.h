@@ -21,6 +21,9 @@ namespace baselines {
 using i32 = int32_t;
 using u64 = uint64_t;
 
+// Loops over fewer elements run on one thread: waking a second one costs more than they do.
+constexpr int64_t PARALLEL = 16384;
+
 struct Boxes {  // (n, 2, 3) float32, C order: box k is lo = p[6k .. 6k+3), hi = p[6k+3 .. 6k+6)
   const float* p;
   int64_t n;
@@ -36,7 +39,7 @@ inline float surface_area(const float* lo, const float* hi) {
 // geometry.frame_exponent / frame_scale: E with max |coordinate| * 2^-E in [0.5, 1), clamped.
 inline int frame_exponent(const Boxes& b) {
   float largest = 0.0f;
-#pragma omp parallel for reduction(max : largest)
+#pragma omp parallel for reduction(max : largest) if (b.n > PARALLEL)
   for (int64_t k = 0; k < 6 * b.n; ++k) largest = std::fmax(largest, std::fabs(b.p[k]));
   if (largest == 0.0f) return 0;
   int e = 0;
@@ -77,7 +80,7 @@ inline void morton_codes(const float* input, float s, int64_t n, int morton_bits
   const int k = morton_bits / 3;
   Vec<float> c(3 * n);
   float cmin[3] = {INFINITY, INFINITY, INFINITY}, cmax[3] = {-INFINITY, -INFINITY, -INFINITY};
-#pragma omp parallel
+#pragma omp parallel if (n > PARALLEL)
   {
     float lmin[3] = {INFINITY, INFINITY, INFINITY}, lmax[3] = {-INFINITY, -INFINITY, -INFINITY};
 #pragma omp for nowait
@@ -101,7 +104,7 @@ inline void morton_codes(const float* input, float s, int64_t n, int morton_bits
   }
   const float top = static_cast<float>((1u << k) - 1u);
   codes.resize(n);
-#pragma omp parallel for
+#pragma omp parallel for if (n > PARALLEL)
   for (int64_t i = 0; i < n; ++i) {
     u64 q[3];
     for (int a = 0; a < 3; ++a) {
@@ -154,9 +157,9 @@ inline void radix_tree(Hierarchy& h) {
   h.first.resize(m);
   h.last.resize(m);
   const u64* codes = h.codes.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > PARALLEL)
   for (int64_t k = 0; k < n; ++k) h.first[n - 1 + k] = h.last[n - 1 + k] = static_cast<i32>(k);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > PARALLEL)
   for (int64_t i = 0; i < n - 1; ++i) {
     const int64_t d = delta(codes, n, i, i + 1) > delta(codes, n, i, i - 1) ? 1 : -1;
     const int delta_min = delta(codes, n, i, i - d);

@@ -40,7 +40,7 @@ inline Clusters cluster_roots(const Hierarchy& h, int top_bits, int code_bits) {
   cl.hi.resize(3 * q);
   cl.c.resize(3 * q);
   cl.n.resize(q);
-#pragma omp parallel for schedule(dynamic, 64)
+#pragma omp parallel for schedule(dynamic, 64) if (q > 4096)
   for (int64_t k = 0; k < static_cast<int64_t>(q); ++k) {
     const i32 v = cl.root[k];
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
