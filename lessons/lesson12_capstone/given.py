@@ -9,22 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ploc.lessons.helpers import Box, distance, union  # noqa: F401 (the capstone's geometry, re-exported)
 from ploc.reference.spec import morton
 from ploc.reference.spec.geometry import centroid as _centroid
-from ploc.reference.spec.geometry import surface_area_xyz
-
-Box = tuple
-
-
-def union(a: Box, b: Box) -> Box:
-    """The smallest box holding both (on equal coordinates, b's value: the specification's select)."""
-    return (a[0] if a[0] < b[0] else b[0], a[1] if a[1] < b[1] else b[1], a[2] if a[2] < b[2] else b[2],
-            a[3] if a[3] > b[3] else b[3], a[4] if a[4] > b[4] else b[4], a[5] if a[5] > b[5] else b[5])
-
-
-def distance(a: Box, b: Box) -> np.float32:
-    """PLOC's distance d(a, b): the surface area of the union, float32."""
-    return surface_area_xyz(*union(a, b))
 
 
 def centroid(box: Box) -> tuple:
