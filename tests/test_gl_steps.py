@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ploc.gpu.gl import bench, iterations, programs, uniforms
+from ploc.gpu.gl import iterations, programs, uniforms
+from ploc.reference.cli.programs import gl_bench as bench
 from ploc.gpu.gl.build import build_gl, device_for
 from ploc.gpu.gl.context import get_context
 from ploc.gpu.gl.device import Device
