@@ -54,10 +54,16 @@ def test_the_python_visualizers_walk_the_trace_steps():
 
 
 def test_the_debugger_spells_the_same_list_in_rust():
+    """The debugger's names are generated from steps.py (schema.rs), and its phases follow them."""
+    schema = (ROOT / "viz" / "egui" / "src" / "schema.rs").read_text()
+    for name, expected in (("TRACE_STEPS", steps.TRACE_STEPS), ("ITERATION_STEPS", steps.ITERATION_STEPS)):
+        match = re.search(rf"pub const {name}: \[&str; \d+\] = \[(.*?)\];", schema)
+        assert match, f"viz/egui/src/schema.rs lacks {name}: run `make schemas`"
+        assert tuple(re.findall(r'"([a-z_+]+)"', match.group(1))) == expected
     source = (ROOT / "viz" / "egui" / "src" / "steps.rs").read_text()
-    match = re.search(r"pub const STEP_NAMES: \[&str; \d+\] = \[(.*?)\];", source)
-    assert match, "viz/egui/src/steps.rs must define `pub const STEP_NAMES: [&str; N] = [...]` on one line"
-    assert tuple(re.findall(r'"([a-z_+]+)"', match.group(1))) == steps.TRACE_STEPS
+    assert "pub const STEP_NAMES: [&str; 6] = crate::schema::TRACE_STEPS;" in source
+    phases = re.search(r"pub enum Phase \{(.*?)\}", source, re.S).group(1)
+    assert [p.lower() for p in re.findall(r"(\w+),", phases)] == [s.replace("_", "") for s in steps.TRACE_STEPS]
 
 
 def test_each_gpu_step_has_a_shader_named_after_it():

@@ -4,7 +4,7 @@
                                            and defaults, the X-macro list of fields, the checks and
                                            their messages (config.h and module.cpp are built on it)
     gpu/gl/shaders/state.glsl              the GL state buffer's word offsets (common.glsl includes it)
-    viz/egui/src/schema.rs                 the debugger's Config, trace arrays and reading limits
+    viz/egui/src/schema.rs                 the debugger's Config, step names, trace arrays and limits
 
 Each starts with a banner naming its table; none is edited by hand.
 """
@@ -15,6 +15,7 @@ import argparse
 from pathlib import Path
 
 from ploc.reference.io import limits
+from ploc.reference.spec import steps
 from ploc.reference.spec.schema import config as cfg
 from ploc.reference.spec.schema import gl_state
 from ploc.reference.spec.schema import trace as tr
@@ -279,7 +280,7 @@ def _rust_value(field: cfg.Field, value) -> str:
 
 
 def rust_module() -> str:
-    tables = f"{CONFIG_TABLE}, reference/spec/schema/trace.py and reference/io/limits.py"
+    tables = f"{CONFIG_TABLE}, reference/spec/schema/trace.py, reference/spec/steps.py and reference/io/limits.py"
     out = [f"//! {BANNER.format(tables=tables)}.", "//!",
            "//! The debugger's copy of the spec's schemas: the Config read from meta.json (with the words",
            "//! reference/spec/config.py refuses a value with), the trace's arrays and the reading limits.", "",
@@ -317,7 +318,13 @@ def rust_module() -> str:
     for rule in cfg.RULES:
         cond = " && ".join(_rust_test(cfg.BY_NAME[name], value) for name, value in rule.when)
         out += [f"    if {cond} {{", f"        return Err({_rust_string(rule.message)}.into());", "    }"]
-    out += ["    Ok(config)", "}", "", "// ---- the trace's arrays", "",
+    out += ["    Ok(config)", "}", "", "// ---- the steps (reference/spec/steps.py)", "",
+            "/// What a trace records and the debugger shows, in run order.",
+            f"pub const TRACE_STEPS: [&str; {len(steps.TRACE_STEPS)}] = [{', '.join(map(_rust_string, steps.TRACE_STEPS))}];",
+            "/// The steps done once per iteration of the loop.",
+            f"pub const ITERATION_STEPS: [&str; {len(steps.ITERATION_STEPS)}] = "
+            f"[{', '.join(map(_rust_string, steps.ITERATION_STEPS))}];",
+            "", "// ---- the trace's arrays", "",
             f"pub const FORMAT: &str = {_rust_string(tr.FORMAT)};", f"pub const VERSION: i64 = {tr.VERSION};"]
     for group, const in (("iterations", "ITERATION_FIELDS"), ("collapse", "COLLAPSE_FIELDS")):
         names = [a.field for a in tr.group(group) if a.name != "iterations/offsets"]

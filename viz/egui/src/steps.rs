@@ -2,13 +2,13 @@
 //! `sort`, then per iteration k `nearest_neighbours`, `mutual_merges`, `compaction`, then `collapse`
 //! when the trace holds collapse arrays (Algorithm 1 of Meister and Bittner 2018, then the subtree
 //! collapse). A step is a name and an iteration (or none). The names are the project's one
-//! vocabulary, `TRACE_STEPS` of reference/spec/steps.py (tests/test_vocabulary.py holds the two
-//! lists equal); the UI shows exactly these.
+//! vocabulary, `TRACE_STEPS` of reference/spec/steps.py, generated into schema.rs by `make schemas`
+//! (tests/test_vocabulary.py holds the phases to it); the UI shows exactly these.
 
 use std::fmt;
 
-/// The trace's steps in run order, spelled as reference/spec/steps.py TRACE_STEPS.
-pub const STEP_NAMES: [&str; 6] = ["morton_codes", "sort", "nearest_neighbours", "mutual_merges", "compaction", "collapse"];
+/// The trace's steps in run order: reference/spec/steps.py TRACE_STEPS (generated into schema.rs).
+pub const STEP_NAMES: [&str; 6] = crate::schema::TRACE_STEPS;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Phase {
@@ -35,7 +35,7 @@ impl Phase {
 
     /// Whether the step happens once per iteration of the loop (reference ITERATION_STEPS).
     pub fn per_iteration(self) -> bool {
-        matches!(self, Phase::NearestNeighbours | Phase::MutualMerges | Phase::Compaction)
+        crate::schema::ITERATION_STEPS.contains(&self.name())
     }
 
     /// One line for the status bar: what the step does.
