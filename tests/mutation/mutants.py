@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 SEQ, VEC, COL = "ploc.reference.spec.sequential", "ploc.reference.spec.vectorized", "ploc.reference.spec.collapse"
-GEO, MOR, CFG = "ploc.reference.spec.geometry", "ploc.reference.spec.morton", "ploc.reference.spec.config"
-BVH = "ploc.reference.spec.bvh"
+GEO, MOR = "ploc.reference.spec.geometry", "ploc.reference.spec.morton"
+BVH, SCHEMA = "ploc.reference.spec.bvh", "ploc.reference.spec.schema.config"
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ MUTANTS = [
     Mutant("leaf-cap-exclusive", "fixed leaf size k collapses only subtrees of fewer than k primitives", (
         (COL, "collapsible = (n <= max_leaf) if max_leaf", "collapsible = (n < max_leaf) if max_leaf"),)),
     Mutant("grow-warmup-2", "the grow schedule widens one iteration early", (
-        (CFG, "GROW_WARMUP = 3", "GROW_WARMUP = 2"),)),
+        (SCHEMA, "GROW_WARMUP = 3 ", "GROW_WARMUP = 2 "),)),
     Mutant("sort-unstable", "equal Morton codes sorted by descending index", (
         (SEQ, "key=lambda p: (codes[p], p))", "key=lambda p: (codes[p], -p))"),
         (VEC, "np.lexsort((np.arange(len(codes)), codes))", "np.lexsort((-np.arange(len(codes)), codes))"))),

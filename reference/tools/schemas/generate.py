@@ -15,6 +15,7 @@ import argparse
 from pathlib import Path
 
 from ploc.reference.io import limits
+from ploc.reference.io.writers import generate as writers_generate
 from ploc.reference.spec import steps
 from ploc.reference.spec.schema import config as cfg
 from ploc.reference.spec.schema import gl_state
@@ -368,6 +369,8 @@ OUTPUTS = {
     "gpu/cuda/include/ploc/config_schema.h": cxx_header,
     "gpu/gl/shaders/state.glsl": glsl_state,
     "viz/egui/src/schema.rs": rust_module,
+    # The foreign C++ writer: hand-written but for its array table (reference/io/writers/generate.py).
+    "reference/io/writers/cpp/ploc_trace.h": writers_generate.cpp_header,
 }
 
 
