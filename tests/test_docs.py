@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
                  "--disable-sync", "--no-first-run"]
-# lessons/lessonNN_slug/lesson.md is the page lessons/NN_slug.html (ploc.lessons.Lesson.name).
+# lessons/lessonNN_slug/lesson.md is the page lessons/NN_slug.html (the name property of a ploc.lessons Lesson).
 LESSON_PAGES = [f"lessons/{p.parent.name.removeprefix('lesson')}.html"
                 for p in sorted(ROOT.glob("lessons/lesson[0-9][0-9]_*/lesson.md"))]
 assert len(LESSON_PAGES) >= 10, f"the lesson pages were not found: {LESSON_PAGES}"

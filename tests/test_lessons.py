@@ -315,6 +315,15 @@ def test_no_answer_is_reachable_before_its_exercise(lesson):
                                  f"exercise, in {where}: ...{text[max(0, hit.start() - 80):hit.end() + 80]}...")
 
 
+def test_the_tie_rules_are_taught_where_the_search_first_needs_them():
+    """Lesson 3's search meets ties first: its page, above the exercise, says what a tie rule is and
+    names both rules (lesson 7's exercise, writing the robust one, stays unanswered)."""
+    page = lessons.get(3).page.read_text()
+    above = page[:page.index("## Exercise")]
+    assert "**tie rule**" in above and "`paper`" in above and "`robust`" in above
+    assert "equal in float32 are a tie" in above
+
+
 def test_lesson_2_states_the_rule_its_exercise_needs():
     for text in (lessons.get(2).page.read_text(), lessons.get(2).template.read_text()):
         assert re.search(r"the lower (?:slot|one)\*{0,2} creates the\s+node", text), text[:200]
@@ -854,7 +863,7 @@ def test_coincident_boxes_are_drawn_apart(tmp_path):
     figure._window(ax, picture)
     rects = [r for r in ax.patches if isinstance(r, Rectangle)]
     assert rects[0].get_xy() != rects[2].get_xy() and rects[2].get_width() < rects[0].get_width()
-    assert "slots 0 and 2 are the same box" in ax.get_xlabel()
+    assert "slots 0 and 2 are the same box" in " ".join(ax.get_xlabel().split())
 
 
 def test_whole_build_messages_name_the_real_cause(tmp_path):
