@@ -7,6 +7,7 @@ native backend and the reference, traces included.
 
 from __future__ import annotations
 
+import re
 import subprocess
 from pathlib import Path
 
@@ -23,8 +24,9 @@ from tests.conftest import cached_build, require_execution, scene
 def test_device_check_parses_and_covers_the_edges():
     """The device check runs only on a GPU machine (or as its CPU dry run): here its scripts must
     parse, and its trace cases must cover the block and tile edges with every option."""
-    folder = Path(__file__).resolve().parents[1] / "gpu" / "cuda"
-    for script in ("device_check.sh", "device_prepare.sh"):
+    folder = Path(__file__).resolve().parents[1] / "gpu"
+    for script in ("cuda/device_check.sh", "cuda/device_prepare.sh", "gl/device_check.sh", "gl/device_prepare.sh",
+                   "gl/device_env.sh"):
         run = subprocess.run(["bash", "-n", str(folder / script)], capture_output=True, text=True)
         assert run.returncode == 0, f"{script}: {run.stderr}"
     from ploc.gpu.cuda import device_traces
@@ -37,6 +39,25 @@ def test_device_check_parses_and_covers_the_edges():
     assert {"all", "nonflat"} == {o[2] for o in options} and {"fixed", "grow"} == {o[3] for o in options}
     assert {"1", "adaptive", "4"} <= {o[4] for o in options} and {"robust", "paper"} == {o[5] for o in options}
     assert 800 in {c.radius for *_, c in cases}, "the direct kernel's radius"
+
+
+def test_device_check_results_fit_what_the_device_tool_brings_back():
+    """The device tool returns at most 8 files from $OUT: every result the script writes must be
+    one of at most 8 names, the gl step's included (its report joins bench.json and summary.txt)."""
+    script = (Path(__file__).resolve().parents[1] / "gpu" / "cuda" / "device_check.sh").read_text()
+    results = set(re.findall(r'\$RESULTS/([A-Za-z0-9_.-]+)', script))
+    assert "summary.txt" in results and "bench.json" in results
+    assert len(results) <= 8, sorted(results)
+    steps = re.search(r'PLOC_DEVICE_STEPS:-([a-z,]+)\}', script).group(1).split(",")
+    assert steps[-1] == "gl", "the gl step runs last, in what is left of the budget"
+
+
+def test_gl_device_check_takes_its_options():
+    from ploc.reference.cli.programs import gl_device_check
+
+    with pytest.raises(SystemExit) as exit_:
+        gl_device_check.main(["--help"])
+    assert exit_.value.code == 0
 
 
 def test_cuda_module_is_compiled_and_says_why_it_cannot_run():

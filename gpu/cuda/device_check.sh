@@ -25,15 +25,25 @@
 #   5. CUDA tests  tests/test_cuda.py only (the CPU tests ran where they always run)
 #   6. benchmark   gpu/cuda/bench/gpu_bench.py at 1M and 10M: per-step times, GB/s, device bytes
 #                  per primitive, the tree checked against native at 1M
-#   7. ncu         one Nsight Compute SpeedOfLight section per main kernel (skipped without ncu)
-# Without a GPU the script says so and runs what a CPU can: the probe, the native build, the
-# native side of the smoke run, the traces native against vectorized, the CUDA tests (which then
-# skip but the module probe), the benchmark on the native backend at 1M; the rest is skipped by name.
-# PLOC_DEVICE_STEPS="smoke,bench,ncu" (any of smoke sanitizers traces tests bench ncu) runs only
+#   7. ncu         one Nsight Compute SpeedOfLight section per main kernel (skipped without ncu),
+#                  stopping where only the gl step's share is left (PLOC_DEVICE_GL_RESERVE, 45 s)
+#   8. gl          the GL build's device check, --quick (reference/cli/programs/gl_device_check.py:
+#                  teapot and bunny, gl against vectorized and CUDA on the same card, digests
+#                  compared; bunny's per-stage table) in what is left of the budget; skipped by
+#                  name where moderngl, glcontext or libEGL cannot be had offline (gpu/gl/device_env.sh
+#                  takes them from build/device) or no NVIDIA EGL vendor file is found
+# Without a GPU the script says so and runs what a CPU can: the probe, the build (the CUDA library,
+# example and module compiled for sm_90 too where nvcc is found, not run), the native side of the
+# smoke run, the traces native against vectorized, the CUDA tests (which then skip but the module
+# probe), the benchmark on the native backend at 1M, the gl step on Mesa's llvmpipe (--dry-run:
+# digests checked, times not a GPU's); the rest is skipped by name. PLOC_DEVICE_DRY_CUDA=0 leaves
+# the CUDA compile out of a dry run.
+# PLOC_DEVICE_STEPS="smoke,bench,ncu" (any of smoke sanitizers traces tests bench ncu gl) runs only
 # those after the build, e.g. for a second run on a warm machine, whose build is incremental.
-# Results, the eight files the device tool brings back: summary.txt (the probe, every step's
-# outcome, the benchmark's lines), build.log, smoke.txt, sanitizers.txt, trace_check.txt,
-# tests.log, bench.json, ncu.txt.
+# Results, the eight files the device tool brings back (it brings no more): summary.txt (the probe,
+# every step's outcome, the benchmark's and the gl check's lines), build.log, smoke.txt,
+# sanitizers.txt, trace_check.txt, tests.log, bench.json (the benchmark's report, and the gl
+# check's under "gl"), ncu.txt.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
 RESULTS=${1:-${OUT:-build/device-results}}
@@ -42,7 +52,8 @@ RESULTS=$(cd "$RESULTS" && pwd)
 WORK=$(mktemp -d /tmp/ploc-device.XXXXXX)
 START=$(date +%s)
 BUDGET=${PLOC_DEVICE_BUDGET:-300}
-STEPS=",${PLOC_DEVICE_STEPS:-smoke,sanitizers,traces,tests,bench,ncu},"
+GL_RESERVE=${PLOC_DEVICE_GL_RESERVE:-45}
+STEPS=",${PLOC_DEVICE_STEPS:-smoke,sanitizers,traces,tests,bench,ncu,gl},"
 want() { case "$STEPS" in *",$1,"*) return 0 ;; *) note "$1: not asked for (PLOC_DEVICE_STEPS)"; return 1 ;; esac; }
 elapsed() { echo $(( $(date +%s) - START )); }
 left() { echo $(( BUDGET - $(elapsed) )); }
@@ -100,9 +111,17 @@ if ! "$PY" -c "import ploc.reference" >/dev/null 2>&1; then
   for f in reference gpu viz lessons; do ln -s "$PWD/$f" "$WORK/site/ploc/$f"; done
   export PYTHONPATH="$WORK/site${PYTHONPATH:+:$PYTHONPATH}"
 fi
-if ls build/device/wheels/*.whl >/dev/null 2>&1; then
-  "$PY" -m pip install -q --no-index --no-deps --no-compile --target "$WORK/wheels" build/device/wheels/*.whl \
-    >> "$RESULTS/summary.txt" 2>&1 && export PYTHONPATH="$WORK/wheels:$PYTHONPATH"
+# The staged wheels built for this python (cpXY or pure): the device image's python 3.12 where
+# gpu/cuda/device_prepare.sh staged for it, none of them in a dry run on another version.
+tag=$("$PY" -c "import sys; print(f'cp{sys.version_info[0]}{sys.version_info[1]}')" 2>/dev/null)
+wheels=$(ls build/device/wheels/*.whl 2>/dev/null | grep -E -- "-($tag|py3|py2.py3)-" | tr '\n' ' ')
+others=$(ls build/device/wheels/*.whl 2>/dev/null | grep -vE -- "-($tag|py3|py2.py3)-" | xargs -r -n1 basename | tr '\n' ' ')
+[ -n "$others" ] && note "wheels staged for another python than $tag, not installed: $others"
+if [ -n "$wheels" ]; then
+  # shellcheck disable=SC2086  # a list of paths
+  "$PY" -m pip install -q --no-index --no-deps --no-compile --target "$WORK/wheels" $wheels \
+    >> "$RESULTS/summary.txt" 2>&1 && export PYTHONPATH="$WORK/wheels${PYTHONPATH:+:$PYTHONPATH}" \
+    && note "installed the staged wheels: $(echo $wheels | xargs -n1 basename | tr '\n' ' ')"
 fi
 BUILD=build/ploc-cuda-device
 export PLOC_CUDA_MODULES="$PWD/$BUILD/modules" PYTHONUNBUFFERED=1 PYTHONDONTWRITEBYTECODE=1
@@ -112,9 +131,11 @@ SCENES=$(ls build/device/builtin/*.npy build/device/scenes/{teapot,bunny,dragon_
 PYTHON_OK=0; [ -n "$PY_INCLUDE" ] && [ "$(have nanobind)" = yes ] && [ "$(have numpy)" = yes ] && PYTHON_OK=1
 [ $PYTHON_OK = 1 ] || note "no Python headers, nanobind or numpy for $PY: the C++ steps run, the Python steps are skipped"
 
-# 1. Build: sm_90 only on the GPU machine; the native backend alone in the dry run.
+# 1. Build: sm_90 only; in the dry run too where nvcc is found (compiled and linked, not run).
 cuda_flags=()
-if [ $GPU = 1 ]; then
+CUDA_BUILT=0
+if [ -n "$NVCC" ] && { [ $GPU = 1 ] || [ "${PLOC_DEVICE_DRY_CUDA:-1}" = 1 ]; }; then
+  CUDA_BUILT=1
   cuda_flags=(-DPLOC_CUDA=ON -DCMAKE_CUDA_COMPILER="$NVCC" -DPLOC_CUDA_ARCHS="${PLOC_CUDA_ARCHS:-90}"
               "-DCMAKE_CUDA_FLAGS=-L$CUDA_ROOT/lib64 -L$CUDA_ROOT/lib -L$CUDA_ROOT/targets/x86_64-linux/lib -I$CUDA_ROOT/include")
 fi
@@ -123,7 +144,9 @@ configure=(cmake -S gpu/cuda -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DPLOC_CCCL_
            "${cuda_flags[@]}")
 command -v ninja >/dev/null && configure+=(-G Ninja)
 : > "$RESULTS/build.log"
-run_step "build ($([ $GPU = 1 ] && echo "CUDA sm_${PLOC_CUDA_ARCHS:-90} + native" || echo "native only: no GPU"))" \
+build_label="CUDA sm_${PLOC_CUDA_ARCHS:-90} + native"
+[ $GPU = 0 ] && build_label=$([ $CUDA_BUILT = 1 ] && echo "$build_label; no GPU: compiled, not run" || echo "native only: no GPU, no nvcc")
+run_step "build ($build_label)" \
   "$(limit 200)" "$RESULTS/build.log" bash -c "$(printf '%q ' "${configure[@]}") && cmake --build $BUILD --parallel $(nproc)" \
   || { note "build failed: nothing else can run"; exit 1; }
 EXAMPLE=$BUILD/modules/ploc_example EXAMPLE_CUDA=$BUILD/modules/ploc_example_cuda
@@ -203,7 +226,7 @@ if [ $PYTHON_OK = 1 ]; then
   pytest_args=(tests/test_cuda.py -q -rs -p no:cacheprovider)
   if [ $GPU = 1 ]; then
     [ "$(have xdist)" = yes ] && pytest_args+=(-n 4)
-  else  # the dry run built no CUDA module, which that test checks `make test` did
+  elif [ $CUDA_BUILT = 0 ]; then  # no nvcc here: no CUDA module, which that test checks `make test` built
     pytest_args+=(--deselect tests/test_cuda.py::test_cuda_module_is_compiled_and_says_why_it_cannot_run)
   fi
   want tests && run_step "tests/test_cuda.py$([ $GPU = 0 ] && echo ' (no GPU: the gpu-marked tests skip)')" "$(limit 100)" \
@@ -226,14 +249,39 @@ KERNELS="DeviceRadixSortOnesweep window_search_kernel mutual_merges_count_kernel
          mutual_merges_compaction_kernel InteriorCosts WriteCollapsed"
 if ! want ncu; then :
 elif [ $GPU = 1 ] && [ -n "$NCU" ] && [ -f "$WORK/dragon_x5.npy" ]; then
+  case "$STEPS" in *,gl,*) gl_share=$GL_RESERVE ;; *) gl_share=0 ;; esac
   for k in $KERNELS; do
+    ncu_limit=$(limit 25); [ $(( $(left) - gl_share )) -lt "$ncu_limit" ] && ncu_limit=$(( $(left) - gl_share ))
+    if [ "$ncu_limit" -le 5 ]; then note "ncu SpeedOfLight: $k: SKIPPED (the rest of the budget is the gl step's)"; continue; fi
     echo "== $k" >> "$RESULTS/ncu.txt"
-    run_step "ncu SpeedOfLight: $k" "$(limit 25)" "$RESULTS/ncu.txt" \
+    run_step "ncu SpeedOfLight: $k" "$ncu_limit" "$RESULTS/ncu.txt" \
       "$NCU" --section SpeedOfLight --kernel-name-base demangled -k "regex:$k" -c 1 \
       "$EXAMPLE_CUDA" "$WORK/dragon_x5.npy" 14 adaptive robust
   done
 else
   note "ncu: SKIPPED ($([ $GPU = 0 ] && echo 'no GPU' || { [ -z "$NCU" ] && echo 'ncu not found' || echo 'no 1M scene from the benchmark'; }))"
+fi
+# 8. GL: the GL build's device check, quick, last and in what is left of the budget.
+if want gl; then
+  source gpu/gl/device_env.sh
+  gl_args=(--quick --out "$WORK/gl")
+  [ $GPU = 0 ] && gl_args+=(--dry-run)
+  [ "$(have numpy)" = yes ] || GL_SKIP=${GL_SKIP:-"no numpy for $PY"}
+  if [ -n "$GL_SKIP" ]; then
+    note "gl: SKIPPED ($GL_SKIP)"
+  else
+    run_step "gl: gpu/gl device check --quick ($([ $GPU = 1 ] && echo "EGL vendor file ${__EGL_VENDOR_LIBRARY_FILENAMES:-none}" || echo "no GPU: Mesa's llvmpipe, --dry-run"))" \
+      "$(left)" "$WORK/gl.log" "$PY" -m ploc.reference.cli.programs.gl_device_check "${gl_args[@]}"
+    [ -f "$WORK/gl.log" ] && sed 's/^/    /' "$WORK/gl.log" >> "$RESULTS/summary.txt"
+    if [ -f "$WORK/gl/gl-device-check.json" ]; then
+      "$PY" - "$RESULTS/bench.json" "$WORK/gl/gl-device-check.json" <<'PY' || note "gl: could not add its report to bench.json"
+import json, sys
+report = json.loads(open(sys.argv[1]).read() or "{}")
+report["gl"] = json.loads(open(sys.argv[2]).read())
+open(sys.argv[1], "w").write(json.dumps(report, indent=2) + "\n")
+PY
+    fi
+  fi
 fi
 note "done in $(elapsed) s; results in $RESULTS: $(ls "$RESULTS" | tr '\n' ' ')"
 rm -rf "$WORK"

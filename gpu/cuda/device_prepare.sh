@@ -5,10 +5,14 @@
 #                          run, the sanitizers, the CUDA tests (PLOC_SHARED_SCENES) and the benchmark
 #   build/device/builtin/  every built-in scene at its default size, as .npy (the GPU machine has
 #                          neither pyvista nor trimesh, which make airplane, ant, nut and room)
-#   build/device/wheels/   Python wheels for what the device image may lack (none needed today:
-#                          numpy, pytest, pytest-xdist, nanobind, cmake and ninja are in it;
-#                          PLOC_DEVICE_WHEELS="name==version ..." adds some)
-# About 10 MiB, well inside the 64 MiB a device call may carry (8 paths at most: this is one).
+#   build/device/wheels/   Python wheels for what the device image may lack, built for its python
+#                          (3.12, PLOC_DEVICE_PYTHON_VERSION): the CUDA steps need none (numpy,
+#                          pytest, pytest-xdist, nanobind, cmake and ninja are in it;
+#                          PLOC_DEVICE_WHEELS="name==version ..." adds some), the gl step moderngl
+#                          and glcontext
+#   build/device/deb/      glvnd's EGL loaders, for the gl step where the image lacks libEGL.so.1
+# The last two and sponza_dabrovic are gpu/gl/device_prepare.sh's, run at the end. About 14 MiB,
+# well inside the 64 MiB a device call may carry (8 paths at most: this is one).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
@@ -27,8 +31,9 @@ for name in builtin_names():
     print(f"builtin:{name}: {len(scene)} {scene.kind}")
 PY
 for wheel in ${PLOC_DEVICE_WHEELS:-}; do
-  $PY -m pip download -q --no-deps --only-binary=:all: --python-version 3.12 --implementation cp \
+  $PY -m pip download -q --no-deps --only-binary=:all: --python-version "${PLOC_DEVICE_PYTHON_VERSION:-3.12}" --implementation cp \
     --platform manylinux_2_28_x86_64 --platform manylinux_2_17_x86_64 --platform manylinux2014_x86_64 \
     -d build/device/wheels "$wheel"
 done
+PY=$PY bash gpu/gl/device_prepare.sh
 du -sh build/device

@@ -25,7 +25,7 @@ the centroid bounds and the scene box) before the codes. Denormals: the frame, d
 cost formulas produce subnormal floats for tiny coordinates (a coordinate 2^-130 of the scene's
 largest one, or SA products of very thin boxes); GL allows drivers to flush them to zero, which
 would change results. Mesa's llvmpipe keeps them (tests/test_gl.py checks tiny-coordinate
-scenes), and `gpu.gl.device_check` reports whether a vendor driver does
+scenes), and reference/cli/programs/gl_device_check.py reports whether a vendor driver does
 (context.denormals_preserved).
 """
 
