@@ -39,6 +39,10 @@ def test_device_check_parses_and_covers_the_edges():
     assert {"all", "nonflat"} == {o[2] for o in options} and {"fixed", "grow"} == {o[3] for o in options}
     assert {"1", "adaptive", "4"} <= {o[4] for o in options} and {"robust", "paper"} == {o[5] for o in options}
     assert 800 in {c.radius for *_, c in cases}, "the direct kernel's radius"
+    from ploc.reference.spec.schema.config import FIELDS
+
+    untried = [f.name for f in FIELDS if all(getattr(c, f.name) == f.default for *_, c in cases)]
+    assert not untried, f"Config fields no device trace case sets off their default: {untried}"
 
 
 def test_device_check_results_fit_what_the_device_tool_brings_back():
