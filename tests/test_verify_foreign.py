@@ -13,6 +13,7 @@ The programs are built with g++ into build/foreign/, again only when their sourc
 from __future__ import annotations
 
 import hashlib
+import os
 import json
 import re
 import shutil
@@ -43,11 +44,13 @@ def compiled(source: str, name: str, flags: list[str]) -> Path:
     binary = OUT / f"{name}-{hashlib.sha256(text).hexdigest()[:12]}"
     if not binary.exists():
         OUT.mkdir(parents=True, exist_ok=True)
-        tmp = binary.with_suffix(".tmp")
+        # One temporary name per process: two test workers may build the same program at once, and
+        # one must never run a file the other's linker still has open (ETXTBSY).
+        tmp = binary.with_name(f"{binary.name}.{os.getpid()}.tmp")
         done = subprocess.run([gxx, "-std=c++17", "-O2", "-Wall", "-Wextra", "-Werror", *flags, f"-I{HEADER.parent}",
                                str(SOURCES / source), "-o", str(tmp)], capture_output=True, text=True)
         assert done.returncode == 0, done.stderr
-        tmp.rename(binary)
+        os.replace(tmp, binary)
     return binary
 
 
