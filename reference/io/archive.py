@@ -40,12 +40,21 @@ _CHUNK = 1 << 20
 def write_archive(path: str | os.PathLike, meta: dict, arrays: dict[str, np.ndarray], compress: bool = True) -> Path:
     meta = dict(meta, arrays={name: [a.dtype.str, list(a.shape)] for name, a in arrays.items()})
     compression = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
-    with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", compression=compression, compresslevel=1) as z:
-        z.writestr("meta.json", json.dumps(meta, indent=1, sort_keys=True))
-        for name, a in arrays.items():
-            buf = io.BytesIO()
-            np.lib.format.write_array(buf, np.ascontiguousarray(a), allow_pickle=False)
-            z.writestr(f"{name}.npy", buf.getvalue())
+    with atomic_path(path) as tmp, open(tmp, "wb") as handle:
+        z = zipfile.ZipFile(handle, "w", compression=compression, compresslevel=1)
+        try:
+            z.writestr("meta.json", json.dumps(meta, indent=1, sort_keys=True))
+            for name, a in arrays.items():
+                buf = io.BytesIO()
+                np.lib.format.write_array(buf, np.ascontiguousarray(a), allow_pickle=False)
+                z.writestr(f"{name}.npy", buf.getvalue())
+        except BaseException:
+            # A signal inside zipfile's own bookkeeping (between marking a member open and handing
+            # out its writer) leaves it believing a member is open, so closing it raises, now and
+            # again in its finaliser at exit. The temporary file goes anyway: drop the zip unclosed.
+            z.fp = None
+            raise
+        z.close()
     return Path(path)
 
 

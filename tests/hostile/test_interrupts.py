@@ -9,6 +9,8 @@ imports (the first tens of milliseconds), in the scene generation, the build or 
 
 from __future__ import annotations
 
+import contextlib
+
 import os
 import re
 import signal
@@ -91,8 +93,9 @@ def test_an_interrupt_that_breaks_a_library_clean_up_still_wins(tmp_path, monkey
 
     monkeypatch.setattr(zipfile.ZipFile, "writestr", cut_short)
     outcome = run_cli(["trace", "builtin:teaching", "--impl", "vectorized", "-o", str(tmp_path / "t.trace")], tmp_path)
-    for handle, archive in left_open:  # close what the simulated signal left open (its file is gone)
-        handle.close()
+    for handle, archive in left_open:  # what the simulated signal left open: its file is closed and gone
+        with contextlib.suppress(ValueError, OSError, AttributeError):
+            handle.close()
         archive.close()
     assert outcome.code == 128 + signal.SIGHUP, outcome.stderr
     assert outcome.stderr.strip().splitlines() == ["ploc: interrupted (SIGHUP)"]

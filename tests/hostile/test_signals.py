@@ -153,3 +153,33 @@ def test_a_signal_inside_a_writes_bookkeeping_is_raised_after_it():
     finally:
         sig.signal(sig.SIGHUP, previous)
     assert seen == ["held", "section finished", "raised"]
+
+
+def test_a_signal_inside_zipfiles_bookkeeping_leaves_no_complaint_at_exit(tmp_path, monkeypatch):
+    """A signal between zipfile marking a member open and handing out its writer leaves the
+    ZipFile believing a member is open; its close (and its finaliser at exit) would then raise
+    "Can't close the ZIP file while there is an open writing handle". write_archive drops such a
+    zip unclosed: the interrupt propagates, nothing is left behind, and no finaliser complains."""
+    import gc
+    import zipfile
+
+    import numpy as np
+
+    from ploc.reference.io.archive import write_archive
+
+    members = []
+    real_init = zipfile._ZipWriteFile.__init__
+
+    def init(self, *args, **kwargs):
+        members.append(1)
+        if len(members) == 2:  # the second member: _writing is already set
+            raise KeyboardInterrupt
+        real_init(self, *args, **kwargs)
+
+    monkeypatch.setattr(zipfile._ZipWriteFile, "__init__", init)
+    unraisable = []
+    monkeypatch.setattr(sys, "unraisablehook", unraisable.append)
+    with pytest.raises(KeyboardInterrupt):
+        write_archive(tmp_path / "cut.trace", {"format": "ploc-trace"}, {"a": np.arange(4)})
+    gc.collect()
+    assert unraisable == [] and list(tmp_path.iterdir()) == []
