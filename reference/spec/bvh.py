@@ -144,11 +144,13 @@ def check_bvh_arrays(arrays: dict, source: str, prefix: str = "") -> None:
         fail(f"array {prefix}prims: entry {i} is {int(arrays['prims'][i])}, outside [0, {n})")
 
 
-def _fail(source: str, text: str):
+def schema_fail(source: str, text: str):
+    """Raise the TraceError of a file's schema check: the file, then what is wrong."""
     raise TraceError(f"{source}: {text}")
 
 
-def _first(mask: np.ndarray) -> int:
+def first_true(mask: np.ndarray) -> int:
+    """The index of the first True entry (the first bad one a schema check names)."""
     return int(np.flatnonzero(mask)[0])
 
 
@@ -157,22 +159,22 @@ def check_tree_links(left: np.ndarray, right: np.ndarray, name: str, source: str
     with larger indices than their parent (so no cycle), each node but the root with one parent."""
     m = len(left)
     if m == 0:
-        _fail(source, f"array {name}/left is empty (a tree has a root)")
+        schema_fail(source, f"array {name}/left is empty (a tree has a root)")
     leaf = left < 0
     if np.any(leaf != (right < 0)):
-        _fail(source, f"array {name}: node {_first(leaf != (right < 0))} has exactly one child")
+        schema_fail(source, f"array {name}: node {first_true(leaf != (right < 0))} has exactly one child")
     own = np.arange(m)
     for side, child in (("left", left), ("right", right)):
         bad = ~leaf & ((child <= own) | (child >= m))
         if bad.any():
-            i = _first(bad)
-            _fail(source, f"array {name}/{side}: node {i} has child {int(child[i])}, not in ({i}, {m}) "
+            i = first_true(bad)
+            schema_fail(source, f"array {name}/{side}: node {i} has child {int(child[i])}, not in ({i}, {m}) "
                           f"(a child index is larger than its parent's; a cycle or an out-of-range link)")
         if np.any(leaf & (child != -1)):
-            i = _first(leaf & (child != -1))
-            _fail(source, f"array {name}/{side}: leaf {i} has child {int(child[i])}, expected -1")
+            i = first_true(leaf & (child != -1))
+            schema_fail(source, f"array {name}/{side}: leaf {i} has child {int(child[i])}, expected -1")
     parents = np.bincount(np.concatenate([left[~leaf], right[~leaf]]), minlength=m)
     bad = parents[1:] != 1
     if bad.any():
-        i = _first(bad) + 1
-        _fail(source, f"array {name}: node {i} has {int(parents[i])} parents (a tree gives each node but the root one)")
+        i = first_true(bad) + 1
+        schema_fail(source, f"array {name}: node {i} has {int(parents[i])} parents (a tree gives each node but the root one)")

@@ -18,6 +18,8 @@ import numpy as np
 
 from ploc.reference.spec.bvh import ARRAYS as BVH_ARRAYS
 from ploc.reference.spec.bvh import Bvh, check_bvh_arrays, check_tree_links
+from ploc.reference.spec.bvh import first_true as _first
+from ploc.reference.spec.bvh import schema_fail as _fail
 from ploc.reference.spec.collapse import STATE_INTERIOR, STATE_INVALID, STATE_LEAF  # noqa: F401 (the trace's collapse/state values)
 from ploc.reference.spec.config import Config
 from ploc.reference.spec.errors import TraceError
@@ -72,21 +74,12 @@ class Trace:
         return Bvh(**{name: self.arrays[f"bvh/{name}"] for name, _ in BVH_ARRAYS})
 
 
-
 # The table's arrays every reader relies on, with their shapes for N = n, K = k, S = s; checked
 # before any array is used, so a viewer may index and walk the arrays without bounds checks or a
 # cycle guard. The BVH's arrays are checked by bvh.py, the optional ones where present.
 def _schema(n: int, k: int, s: int) -> dict[str, tuple[str, tuple[int, ...]]]:
     return {a.name: (a.dtype, schema.shape(a, n, k, s)) for a in schema.ARRAYS
             if a.presence == "always" and a.group != "bvh"}
-
-
-def _fail(source: str, text: str):
-    raise TraceError(f"{source}: {text}")
-
-
-def _first(mask: np.ndarray) -> int:
-    return int(np.flatnonzero(mask)[0])
 
 
 def _check_array(arrays, name, dtype, shape, source) -> np.ndarray:
