@@ -124,10 +124,21 @@ def test_an_interrupt_during_the_rerun_export_is_one_line(tmp_path):
         child.send_signal(signal.SIGINT)
     stderr = child.communicate(timeout=60)[1].decode()
     if sent:
-        # rerun-sdk's native side may restore SIGINT's default while it tears down (seen in clean CI
-        # runs under load): the child then dies of the signal itself, still leaving nothing behind.
-        assert (child.returncode == 130 and stderr.strip().splitlines() == ["ploc: interrupted (SIGINT)"]
-                or child.returncode == -signal.SIGINT and "Traceback" not in stderr), stderr
-        assert sorted(p.name for p in out.iterdir()) in ([], ["o.rrd"])
+        # Either the signal came inside the command (one line, 130, nothing left) or after it had
+        # written its output, while Python tore down (ignored: the command's own status stands).
+        interrupted = child.returncode == 130 and stderr.strip().splitlines() == ["ploc: interrupted (SIGINT)"]
+        finished = child.returncode == 0 and "Traceback" not in stderr
+        assert interrupted or finished, (child.returncode, stderr)
+        assert sorted(p.name for p in out.iterdir()) == ([] if interrupted else ["o.rrd"])
     else:
         assert child.returncode == 0, stderr
+
+
+def test_a_ctrl_c_after_the_command_finished_does_not_change_its_status():
+    """Python's finalisation restores SIGINT's default before it tears the modules down; a Ctrl-C
+    then must not turn a finished command into a death by signal."""
+    module, function = entry_point()
+    script = (f"import os, signal, sys\nfrom {module} import {function}\n"
+              "status = " + function + "()\nos.kill(os.getpid(), signal.SIGINT)\nsys.exit(status)\n")
+    done = subprocess.run([sys.executable, "-c", script, "verify", "--rules"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and done.stderr == "", (done.returncode, done.stderr)
