@@ -21,6 +21,7 @@
 #include "../block/window.h"
 #include "../config.h"
 #include "context.h"
+#include "../native/window_avx2.h"
 #include "../native/window_avx512.h"
 
 PLOC_DETAIL_BEGIN
@@ -50,6 +51,9 @@ struct WindowTileSearch {
   void operator()(int64_t index) const {
 #if PLOC_WINDOW_AVX512
     window_tile_avx512(clusters, s, count, radius, tile_size, ties, static_cast<int32_t>(index), nn, distance);
+    return;
+#elif PLOC_WINDOW_AVX2
+    window_tile_avx2(clusters, s, count, radius, tile_size, ties, static_cast<int32_t>(index), nn, distance);
     return;
 #endif
     const Tile w = tile_of(static_cast<int32_t>(index), tile_size, count, radius);
