@@ -58,6 +58,7 @@ PLOC_DETAIL_BEGIN
 namespace avx2 {
 
 constexpr int32_t kLanes = 8;
+constexpr int32_t kPrefetch = 64;  // clusters (2 KiB) ahead of the window's load
 
 // Half of geometry.h's union_area (the sum before 2·) of the lanes' boxes a and the boxes at b.
 inline __m256 half_union_area_x8(__m256 alx, __m256 aly, __m256 alz, __m256 ahx, __m256 ahy, __m256 ahz,
@@ -69,20 +70,17 @@ inline __m256 half_union_area_x8(__m256 alx, __m256 aly, __m256 alz, __m256 ahx,
   return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dy), _mm256_mul_ps(dy, dz)), _mm256_mul_ps(dz, dx));
 }
 
-// All ones where a < b as unsigned 32-bit integers.
-inline __m256i less_u32(__m256i a, __m256i b) {
-  return _mm256_andnot_si256(_mm256_cmpeq_epi32(_mm256_min_epu32(a, b), b), _mm256_set1_epi32(-1));
-}
+// "No candidate": larger than the bits of every half area (see the head comment).
+constexpr int32_t kNone = 0x7FFFFFFF;
 
 // The running minimum of one direction: a candidate replaces the best only when strictly less.
 struct Best {
-  __m256i bits = _mm256_set1_epi32(-1), offset = _mm256_setzero_si256();
+  __m256i bits = _mm256_set1_epi32(kNone), offset = _mm256_setzero_si256();
 
-  void offer(__m256i candidate, int32_t o) {
-    const __m256i lower = _mm256_min_epu32(bits, candidate);
-    const __m256i kept = _mm256_cmpeq_epi32(lower, bits);  // candidate >= best: the earlier one stays
-    offset = _mm256_blendv_epi8(_mm256_set1_epi32(o), offset, kept);
-    bits = lower;
+  void offer(__m256i candidate, __m256i o) {
+    const __m256i less = _mm256_cmpgt_epi32(bits, candidate);
+    bits = _mm256_min_epi32(bits, candidate);
+    offset = _mm256_blendv_epi8(offset, o, less);
   }
 };
 
@@ -137,56 +135,75 @@ inline void window_tile_avx2(const Cluster* clusters, float s, int32_t count, in
   float *ly = lx + stride, *lz = ly + stride, *hx = lz + stride, *hy = hx + stride, *hz = hy + stride;
   uint32_t* rows = scratch.rows.data() + pad;
 
-  // 1. The window's boxes; the slots around them hold zeros (their distances are never offered).
-  const __m256 scale = _mm256_set1_ps(s);
-  const Cluster* window = clusters + w.w0;
-  int32_t k = 0;
-  for (; k + kLanes <= size; k += kLanes) scale_clusters_x8(window + k, scale, lx, ly, lz, hx, hy, hz, k);
-  for (; k < size; ++k) {
-    const Cluster& c = window[k];
-    lx[k] = c.lo[0] * s;
-    ly[k] = c.lo[1] * s;
-    lz[k] = c.lo[2] * s;
-    hx[k] = c.hi[0] * s;
-    hy[k] = c.hi[1] * s;
-    hz[k] = c.hi[2] * s;
-  }
+  // 1. The window's boxes, each block of 8 as the sweep first needs it (so the clusters' loads
+  // overlap the distances of the blocks before); the slots around them hold zeros (their
+  // distances are never offered).
   for (float* row : {lx, ly, lz, hx, hy, hz}) {
     std::fill(row - pad, row, 0.0f);
     std::fill(row + size, row - pad + stride, 0.0f);
   }
+  const __m256 scale = _mm256_set1_ps(s);
+  const Cluster* window = clusters + w.w0;
+  int32_t ready = 0;  // the boxes of slots [0, ready) are in the rows
+  const auto load_until = [&](int32_t end) {
+    end = std::min((end + kLanes - 1) / kLanes * kLanes, size);
+    for (; ready + kLanes <= end; ready += kLanes) {
+      for (int32_t line = 0; line < kLanes; line += 2)  // two clusters a cache line
+        _mm_prefetch(reinterpret_cast<const char*>(window + ready + kPrefetch + line), _MM_HINT_T0);
+      scale_clusters_x8(window + ready, scale, lx, ly, lz, hx, hy, hz, ready);
+    }
+    if (end == size)
+      for (; ready < size; ++ready) {
+        const Cluster& c = window[ready];
+        lx[ready] = c.lo[0] * s;
+        ly[ready] = c.lo[1] * s;
+        lz[ready] = c.lo[2] * s;
+        hx[ready] = c.hi[0] * s;
+        hy[ready] = c.hi[1] * s;
+        hz[ready] = c.hi[2] * s;
+      }
+  };
 
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const bool paper = ties == Ties::paper;
   for (int32_t p = start; p < tile_end; p += kLanes) {
     // 2. Block p's rows and forward minima.
+    load_until(p + kLanes + radius);
     const __m256 alx = _mm256_loadu_ps(lx + p), aly = _mm256_loadu_ps(ly + p), alz = _mm256_loadu_ps(lz + p);
     const __m256 ahx = _mm256_loadu_ps(hx + p), ahy = _mm256_loadu_ps(hy + p), ahz = _mm256_loadu_ps(hz + p);
     const __m256i slot = _mm256_add_epi32(_mm256_set1_epi32(p), lane);
     const bool interior = p + kLanes + radius <= size;  // every lane's every candidate exists
     Best forward;
+    __m256i o_lanes = _mm256_setzero_si256();
     for (int32_t o = 1; o <= radius; ++o) {
       const int32_t q = p + o;
+      o_lanes = _mm256_add_epi32(o_lanes, _mm256_set1_epi32(1));
       const __m256i h = _mm256_castps_si256(
           half_union_area_x8(alx, aly, alz, ahx, ahy, ahz, lx + q, ly + q, lz + q, hx + q, hy + q, hz + q));
       _mm256_storeu_si256(reinterpret_cast<__m256i*>(rows + static_cast<size_t>(o - 1) * stride + p), h);
-      // Past the array's end (slot + o >= size) there is no candidate.
-      const __m256i gone = interior ? _mm256_setzero_si256()
-                                    : _mm256_cmpgt_epi32(_mm256_add_epi32(slot, _mm256_set1_epi32(o)),
-                                                         _mm256_set1_epi32(size - 1));
-      forward.offer(_mm256_or_si256(h, gone), o);
+      if (interior) {
+        forward.offer(h, o_lanes);
+      } else {  // past the array's end (slot + o >= size) there is no candidate
+        const __m256i gone = _mm256_cmpgt_epi32(_mm256_add_epi32(slot, o_lanes), _mm256_set1_epi32(size - 1));
+        forward.offer(_mm256_max_epi32(h, _mm256_srli_epi32(gone, 1)), o_lanes);
+      }
     }
     if (p < tile_begin) continue;  // the rows of the slots before the tile, for its backward minima
 
     // 3. Block p's backward minima (p is now the cluster q of the head comment).
     const bool at_start = p < radius;  // some lanes' candidates p - o lie before slot 0
     Best backward;
-    for (int32_t step = 1; step <= radius; ++step) {
-      const int32_t o = paper ? radius + 1 - step : step;
+    const int32_t o0 = paper ? radius : 1, step = paper ? -1 : 1;
+    o_lanes = _mm256_set1_epi32(o0 - step);
+    for (int32_t o = o0; o >= 1 && o <= radius; o += step) {
+      o_lanes = _mm256_add_epi32(o_lanes, _mm256_set1_epi32(step));
       const __m256i h =
           _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rows + static_cast<size_t>(o - 1) * stride + p - o));
-      const __m256i gone = at_start ? _mm256_cmpgt_epi32(_mm256_set1_epi32(o), slot) : _mm256_setzero_si256();
-      backward.offer(_mm256_or_si256(h, gone), o);
+      if (at_start) {  // before slot 0 (slot < o) there is no candidate
+        backward.offer(_mm256_max_epi32(h, _mm256_srli_epi32(_mm256_cmpgt_epi32(o_lanes, slot), 1)), o_lanes);
+      } else {
+        backward.offer(h, o_lanes);
+      }
     }
 
     // 4. The codes of both candidates in the key (window.h: forward_code, backward_code); the
@@ -202,8 +219,8 @@ inline void window_tile_avx2(const Cluster* clusters, float s, int32_t count, in
       bcode = _mm256_or_si256(_mm256_slli_epi32(backward.offset, 1), _mm256_xor_si256(parity, _mm256_set1_epi32(1)));
     }
     const __m256i back = _mm256_or_si256(
-        less_u32(backward.bits, forward.bits),
-        _mm256_and_si256(_mm256_cmpeq_epi32(backward.bits, forward.bits), less_u32(bcode, fcode)));
+        _mm256_cmpgt_epi32(forward.bits, backward.bits),
+        _mm256_and_si256(_mm256_cmpeq_epi32(backward.bits, forward.bits), _mm256_cmpgt_epi32(fcode, bcode)));
     const __m256i j = _mm256_blendv_epi8(_mm256_add_epi32(global, forward.offset),
                                          _mm256_sub_epi32(global, backward.offset), back);
     const __m256 d = _mm256_mul_ps(_mm256_set1_ps(2.0f),
