@@ -5,9 +5,9 @@
 // neighbours, bit for bit; only the order of the minima changes, and a minimum of keys is the
 // same in any order. Per tile of B clusters [s, e) with its window of boxes [w0, w1):
 //
-//   1. the window's boxes in the normalised frame, struct of arrays, 8 clusters at a time: two
-//      4x4 transposes of the clusters' lo and hi halves, then the scale (c.lo[k] * s, as the
-//      portable tile's prologue);
+//   1. the window's boxes in the normalised frame, struct of arrays, 8 clusters at a time as the
+//      sweep first needs them: two 4x4 transposes of the clusters' lo and hi halves, then the
+//      scale (c.lo[k] * s, as the portable tile's prologue);
 //   2. one sweep over the window in blocks of 8 slots p (the lanes), aligned to the tile's start:
 //      for o = 1 .. r the lanes' boxes stay in registers while the boxes at p + o are loaded, the
 //      half area of the union is evaluated (geometry.h's union_area before its final 2·: MINPS /
@@ -19,23 +19,24 @@
 //   4. per cluster the smaller of the forward and the backward key, decoded to nn as
 //      neighbour_of does; the distance is 2· the half area, as union_area computes it.
 //
-// Why half areas order as the distances: d = 2·h is exact (doubling changes only the exponent;
-// the boxes are normalised to |coordinate| < 4, so h < 192 never overflows), so h and d have the
-// same order and the same ties, and the winner's d is the portable tile's d, bit for bit.
+// Why half areas order as the distances: the input check refuses infinities, NaNs and -0.0
+// (native/input_check.h) and the frame scales every coordinate below 4 in magnitude, so every
+// extent is a finite float in [+0, 8), every half area a finite float in [+0, 192), and d = 2·h
+// is exact (doubling changes only the exponent): h and d have the same order and the same ties,
+// and the winner's 2·h is the portable tile's d, bit for bit.
+//
+// Why signed compares order them as the key's unsigned ones: the bits of a float in [+0, 192)
+// lie in [0, 0x43400000), where signed and unsigned order agree, and a NaN (whose sign bit may be
+// set) cannot arise from finite extents. "No candidate" (p + o past the array's end, q - o before
+// its start) is kNone = 0x7FFFFFFF, above every half area; its lanes lose to every candidate.
 //
 // Why (bits, offset) pairs order as the keys: the key is distance bits << 32 | code, and within
 // one direction the code grows with o (robust: o << 1 | side, the side fixed by the direction and
 // q's parity; paper forward: p + o), so the first o reaching the least distance wins: a strict
 // "less" while o counts up. Paper backward codes q - o shrink with o, so there the largest o wins a
-// tie: the same strict "less" while o counts down. The comparisons are unsigned, as the key's: AVX2
-// has no unsigned compare, so "bits < best" is "min_epu32(best, bits) != best", which holds for
-// every bit pattern. (Signed compares would do as well on what reaches them: the input check
-// refuses infinities, NaNs and -0.0 (native/input_check.h), so every half area is a finite float
-// >= +0.0 whose bits are below 0x7F800000; only the 0xFFFFFFFF of "no candidate" needs unsigned.)
+// tie: the same strict "less" while o counts down.
 //
-// Lanes with no candidate (p + o past the array's end, q - o before its start) are given the bits
-// 0xFFFFFFFF, which lose to every distance; lanes outside the tile compute rows for the backward
-// minima, and their own results are not stored.
+// Lanes outside the tile compute rows for the backward minima; their own results are not stored.
 #pragma once
 
 #if defined(__AVX2__)
@@ -70,7 +71,7 @@ inline __m256 half_union_area_x8(__m256 alx, __m256 aly, __m256 alz, __m256 ahx,
   return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(dx, dy), _mm256_mul_ps(dy, dz)), _mm256_mul_ps(dz, dx));
 }
 
-// "No candidate": larger than the bits of every half area (see the head comment).
+// "No candidate": above the bits of every half area (see the head comment).
 constexpr int32_t kNone = 0x7FFFFFFF;
 
 // The running minimum of one direction: a candidate replaces the best only when strictly less.
