@@ -34,7 +34,7 @@
 // one direction the code grows with o (robust: o << 1 | side, the side fixed by the direction and
 // q's parity; paper forward: p + o), so the first o reaching the least distance wins: a strict
 // "less" while o counts up. Paper backward codes q - o shrink with o, so there the largest o wins a
-// tie: the same strict "less" while o counts down.
+// tie: "less or equal" while o counts up.
 //
 // Lanes outside the tile compute rows for the backward minima; their own results are not stored.
 #pragma once
@@ -82,6 +82,12 @@ struct Best {
     const __m256i less = _mm256_cmpgt_epi32(bits, candidate);
     bits = _mm256_min_epi32(bits, candidate);
     offset = _mm256_blendv_epi8(offset, o, less);
+  }
+  // Or equal: a later candidate wins a tie.
+  void offer_or_equal(__m256i candidate, __m256i o) {
+    const __m256i greater = _mm256_cmpgt_epi32(candidate, bits);
+    bits = _mm256_min_epi32(bits, candidate);
+    offset = _mm256_blendv_epi8(o, offset, greater);
   }
 };
 
@@ -194,17 +200,17 @@ inline void window_tile_avx2(const Cluster* clusters, float s, int32_t count, in
     // 3. Block p's backward minima (p is now the cluster q of the head comment).
     const bool at_start = p < radius;  // some lanes' candidates p - o lie before slot 0
     Best backward;
-    const int32_t o0 = paper ? radius : 1, step = paper ? -1 : 1;
-    o_lanes = _mm256_set1_epi32(o0 - step);
-    for (int32_t o = o0; o >= 1 && o <= radius; o += step) {
-      o_lanes = _mm256_add_epi32(o_lanes, _mm256_set1_epi32(step));
-      const __m256i h =
+    o_lanes = _mm256_setzero_si256();
+    for (int32_t o = 1; o <= radius; ++o) {
+      o_lanes = _mm256_add_epi32(o_lanes, _mm256_set1_epi32(1));
+      __m256i h =
           _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rows + static_cast<size_t>(o - 1) * stride + p - o));
-      if (at_start) {  // before slot 0 (slot < o) there is no candidate
-        backward.offer(_mm256_max_epi32(h, _mm256_srli_epi32(_mm256_cmpgt_epi32(o_lanes, slot), 1)), o_lanes);
-      } else {
+      // Before slot 0 (slot < o) there is no candidate.
+      if (at_start) h = _mm256_max_epi32(h, _mm256_srli_epi32(_mm256_cmpgt_epi32(o_lanes, slot), 1));
+      if (paper)
+        backward.offer_or_equal(h, o_lanes);
+      else
         backward.offer(h, o_lanes);
-      }
     }
 
     // 4. The codes of both candidates in the key (window.h: forward_code, backward_code); the
