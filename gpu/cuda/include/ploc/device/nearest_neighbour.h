@@ -4,9 +4,10 @@
 // with each other and with the reference, whatever order they visit the pairs in:
 // - window (default): the clusters are cut into tiles of B; a tile evaluates each pair (p, p + o)
 //   of its window of B + 2r boxes once and offers it to both clusters (PLOC++'s trick). On the
-//   CPU a tile is one task whose loops run offset-major so the compiler vectorises them over p;
-//   on the GPU a tile is a thread block with the window in shared memory and atomicMin on the
-//   keys (block/window_search.cuh).
+//   CPU a tile is one task whose loops run offset-major so the compiler vectorises them over p
+//   (native/window_avx512.h and native/window_avx2.h: the same tile vectorised by hand, chosen
+//   at compile time where the CPU has the instructions); on the GPU a tile is a thread block
+//   with the window in shared memory and atomicMin on the keys (block/window_search.cuh).
 // - direct: each cluster evaluates its 2r candidates itself (twice the distance work, no state);
 //   the GPU's fallback when the window does not fit in shared memory.
 #pragma once

@@ -151,7 +151,7 @@ inline void window_tile_avx2(const Cluster* clusters, float s, int32_t count, in
   }
   const __m256 scale = _mm256_set1_ps(s);
   const Cluster* window = clusters + w.w0;
-  int32_t ready = 0;  // the boxes of slots [0, ready) are in the rows
+  int32_t ready = 0;  // the boxes of slots [0, ready) are in lx .. hz
   const auto load_until = [&](int32_t end) {
     end = std::min((end + kLanes - 1) / kLanes * kLanes, size);
     for (; ready + kLanes <= end; ready += kLanes) {
@@ -213,8 +213,9 @@ inline void window_tile_avx2(const Cluster* clusters, float s, int32_t count, in
         backward.offer(h, o_lanes);
     }
 
-    // 4. The codes of both candidates in the key (window.h: forward_code, backward_code); the
-    // backward one wins on a smaller distance or on an equal one with the smaller code.
+    // 4. The codes of both candidates in the key (window.h: forward_code, backward_code; below
+    // 2^31, so signed compares order them too); the backward one wins on a smaller distance or
+    // on an equal one with the smaller code.
     const __m256i global = _mm256_add_epi32(slot, _mm256_set1_epi32(w.w0));
     __m256i fcode, bcode;
     if (paper) {
