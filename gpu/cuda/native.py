@@ -219,7 +219,7 @@ def _fill_trace(record, out: dict, binary: Bvh, config: Config) -> None:
         record.collapse(**{name: t[name] for name in COLLAPSE_FIELDS})
 
 
-def build_native(boxes, config: Config, record=None, progress=None, *, search_tile: int = 256,
+def build_native(boxes, config: Config, record=None, progress=None, *, search_tile: int = 1024,
                  window_search: bool = True, memory_limit: int = 0, sync_check: bool = False) -> BuildOutput:
     """The registered `native` execution: (N, 2, 3) boxes (or (N, 3, 3) triangles) -> BuildOutput.
 
@@ -232,7 +232,7 @@ def build_native(boxes, config: Config, record=None, progress=None, *, search_ti
                 window_search=window_search, memory_limit_bytes=memory_limit, sync_check=sync_check)
 
 
-def build_cuda(boxes, config: Config, record=None, progress=None, *, search_tile: int = 256,
+def build_cuda(boxes, config: Config, record=None, progress=None, *, search_tile: int = 1024,
                window_search: bool = True, memory_limit: int = 0, sync_check: bool = False) -> BuildOutput:
     """The registered `cuda` execution (needs an NVIDIA GPU); same contract as build_native."""
     return _run(cuda_module(), boxes, config, record, progress, search_tile=search_tile,

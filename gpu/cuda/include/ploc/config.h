@@ -47,10 +47,13 @@ inline void check(const Config& c) { check_fields(c); }
 
 // Tuning knobs. Each costs or buys speed only.
 struct Policy {
-  // Clusters per nearest-neighbour tile (B). A tile reads B + 2r boxes and evaluates (B + r)·r
-  // distances, each once for both ends of the pair; larger B amortises the 2r halo (r/B extra
-  // work) but needs (B + 2r)·32 bytes of shared memory per CUDA block (or of L1 per CPU thread).
-  int32_t search_tile = 256;
+  // Clusters per nearest-neighbour tile (B) of the native window search (the CUDA kernel's tile
+  // is its block size). A tile reads B + 2r boxes and evaluates (B + r)·r distances, each once for
+  // both ends of the pair; larger B amortises the 2r halo (r/B extra work) and the per-tile set-up,
+  // and the SIMD tiles hold about (B + 2r)·(24 + 4r) bytes of a CPU thread's cache (82 KiB at
+  // 1024, r = 14: L2). Measured on the AVX2 tile, one thread, every iteration of an 806k build:
+  // 1024 takes 5 to 8% less time than 256; 2048 no less than 1024.
+  int32_t search_tile = 1024;
   // Use the window search (each distance once, shared by both clusters). false evaluates all 2r
   // candidates per cluster directly: twice the distance work, no tile state; the CUDA backend
   // falls back to it when B + 2r boxes do not fit in shared memory.
