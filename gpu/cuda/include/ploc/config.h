@@ -52,7 +52,7 @@ struct Policy {
   // both ends of the pair; larger B amortises the 2r halo (r/B extra work) and the per-tile set-up,
   // and the SIMD tiles hold about (B + 2r)·(24 + 4r) bytes of a CPU thread's cache (82 KiB at
   // 1024, r = 14: L2). Measured on the AVX2 tile, one thread, every iteration of an 806k build:
-  // 1024 takes 5 to 8% less time than 256; 2048 no less than 1024.
+  // 1024 takes 2 to 4% less time than 256 (the first iteration at 10M: 4%), 2048 1 to 2% less again.
   int32_t search_tile = 1024;
   // Use the window search (each distance once, shared by both clusters). false evaluates all 2r
   // candidates per cluster directly: twice the distance work, no tile state; the CUDA backend
