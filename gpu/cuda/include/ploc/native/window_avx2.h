@@ -14,9 +14,10 @@
 //      MAXPS return the second operand on equal values exactly as union_lo / union_hi do; no FMA
 //      under -ffp-contract=off), stored in row o, and p's best forward candidate is kept in
 //      registers: its bits and its offset;
-//   3. right after block p's rows, its backward minima: cluster q's candidates q - o are row o at
-//      slot q - o (rows of this block and the ones before it), one unaligned load per o;
-//   4. per cluster the smaller of the forward and the backward key, decoded to nn as
+//   3. in the same loop over o, one block behind, the backward minima of block b = p - 8: cluster
+//      q's candidates q - o are row o at slot q - o, written by block b or before it, one
+//      unaligned load per o (the integer work of the minima overlaps the float work of the areas);
+//   4. per cluster of block b the smaller of the forward and the backward key, decoded to nn as
 //      neighbour_of does; the distance is 2· the half area, as union_area computes it.
 //
 // Why half areas order as the distances: the input check refuses infinities, NaNs and -0.0
@@ -46,6 +47,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <initializer_list>
+#include <type_traits>
 #include <vector>
 
 #include "../block/window.h"
@@ -173,74 +175,90 @@ inline void window_tile_avx2(const Cluster* clusters, float s, int32_t count, in
 
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const bool paper = ties == Ties::paper;
-  for (int32_t p = start; p < tile_end; p += kLanes) {
-    // 2. Block p's rows and forward minima.
-    load_until(p + kLanes + radius);
+  // One pass over o = 1 .. r: block p's rows and forward minima (when `forward_on`), and the
+  // backward minima of block b = p - 8, whose rows are all written by now (when `backward_on`);
+  // `edge` checks that each candidate exists.
+  const auto sweep = [&](auto forward_on, auto backward_on, auto edge, int32_t p, Best& forward, Best& backward) {
     const __m256 alx = _mm256_loadu_ps(lx + p), aly = _mm256_loadu_ps(ly + p), alz = _mm256_loadu_ps(lz + p);
     const __m256 ahx = _mm256_loadu_ps(hx + p), ahy = _mm256_loadu_ps(hy + p), ahz = _mm256_loadu_ps(hz + p);
-    const __m256i slot = _mm256_add_epi32(_mm256_set1_epi32(p), lane);
-    const bool interior = p + kLanes + radius <= size;  // every lane's every candidate exists
-    Best forward;
+    const int32_t b = p - kLanes;
+    const __m256i slot = _mm256_add_epi32(_mm256_set1_epi32(p), lane), end = _mm256_set1_epi32(size - 1);
     __m256i o_lanes = _mm256_setzero_si256();
     for (int32_t o = 1; o <= radius; ++o) {
-      const int32_t q = p + o;
       o_lanes = _mm256_add_epi32(o_lanes, _mm256_set1_epi32(1));
-      const __m256i h = _mm256_castps_si256(
-          half_union_area_x8(alx, aly, alz, ahx, ahy, ahz, lx + q, ly + q, lz + q, hx + q, hy + q, hz + q));
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(rows + static_cast<size_t>(o - 1) * stride + p), h);
-      if (interior) {
+      uint32_t* row = rows + static_cast<size_t>(o - 1) * stride;
+      if constexpr (decltype(forward_on)::value) {
+        const int32_t q = p + o;
+        __m256i h = _mm256_castps_si256(
+            half_union_area_x8(alx, aly, alz, ahx, ahy, ahz, lx + q, ly + q, lz + q, hx + q, hy + q, hz + q));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(row + p), h);
+        // Past the array's end (slot + o >= size) there is no candidate.
+        if constexpr (decltype(edge)::value)
+          h = _mm256_max_epi32(h, _mm256_srli_epi32(_mm256_cmpgt_epi32(_mm256_add_epi32(slot, o_lanes), end), 1));
         forward.offer(h, o_lanes);
-      } else {  // past the array's end (slot + o >= size) there is no candidate
-        const __m256i gone = _mm256_cmpgt_epi32(_mm256_add_epi32(slot, o_lanes), _mm256_set1_epi32(size - 1));
-        forward.offer(_mm256_max_epi32(h, _mm256_srli_epi32(gone, 1)), o_lanes);
+      }
+      if constexpr (decltype(backward_on)::value) {
+        __m256i h = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(row + b - o));
+        // Before slot 0 (b + lane < o) there is no candidate.
+        if constexpr (decltype(edge)::value)
+          h = _mm256_max_epi32(
+              h, _mm256_srli_epi32(_mm256_cmpgt_epi32(o_lanes, _mm256_sub_epi32(slot, _mm256_set1_epi32(kLanes))), 1));
+        if (paper)
+          backward.offer_or_equal(h, o_lanes);
+        else
+          backward.offer(h, o_lanes);
       }
     }
-    if (p < tile_begin) continue;  // the rows of the slots before the tile, for its backward minima
+  };
+  using Yes = std::true_type;
+  using No = std::false_type;
 
-    // 3. Block p's backward minima (p is now the cluster q of the head comment).
-    const bool at_start = p < radius;  // some lanes' candidates p - o lie before slot 0
-    Best backward;
-    o_lanes = _mm256_setzero_si256();
-    for (int32_t o = 1; o <= radius; ++o) {
-      o_lanes = _mm256_add_epi32(o_lanes, _mm256_set1_epi32(1));
-      __m256i h =
-          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rows + static_cast<size_t>(o - 1) * stride + p - o));
-      // Before slot 0 (slot < o) there is no candidate.
-      if (at_start) h = _mm256_max_epi32(h, _mm256_srli_epi32(_mm256_cmpgt_epi32(o_lanes, slot), 1));
-      if (paper)
-        backward.offer_or_equal(h, o_lanes);
-      else
-        backward.offer(h, o_lanes);
+  Best previous;  // block b's forward minima, from the step before
+  for (int32_t p = start; p < tile_end + kLanes; p += kLanes) {
+    const int32_t b = p - kLanes;
+    if (p < tile_end) load_until(p + kLanes + radius);
+    // Every candidate exists unless block p reaches the array's end or block b its start.
+    const bool edge = p + kLanes + radius > size || b < radius;
+    Best forward, backward;
+    if (b < tile_begin) {  // the rows of the slots before the tile, for its backward minima
+      edge ? sweep(Yes(), No(), Yes(), p, forward, backward) : sweep(Yes(), No(), No(), p, forward, backward);
+      previous = forward;
+      continue;
     }
+    if (p < tile_end)
+      edge ? sweep(Yes(), Yes(), Yes(), p, forward, backward) : sweep(Yes(), Yes(), No(), p, forward, backward);
+    else
+      edge ? sweep(No(), Yes(), Yes(), p, forward, backward) : sweep(No(), Yes(), No(), p, forward, backward);
 
-    // 4. The codes of both candidates in the key (window.h: forward_code, backward_code; below
-    // 2^31, so signed compares order them too); the backward one wins on a smaller distance or
-    // on an equal one with the smaller code.
-    const __m256i global = _mm256_add_epi32(slot, _mm256_set1_epi32(w.w0));
+    // 4. Block b's keys: the codes of both candidates (window.h: forward_code, backward_code;
+    // below 2^31, so signed compares order them too); the backward one wins on a smaller distance
+    // or on an equal one with the smaller code.
+    const __m256i global = _mm256_add_epi32(_mm256_set1_epi32(w.w0 + b), lane);
     __m256i fcode, bcode;
     if (paper) {
-      fcode = _mm256_add_epi32(global, forward.offset);
+      fcode = _mm256_add_epi32(global, previous.offset);
       bcode = _mm256_sub_epi32(global, backward.offset);
     } else {
       const __m256i parity = _mm256_and_si256(global, _mm256_set1_epi32(1));
-      fcode = _mm256_or_si256(_mm256_slli_epi32(forward.offset, 1), parity);
+      fcode = _mm256_or_si256(_mm256_slli_epi32(previous.offset, 1), parity);
       bcode = _mm256_or_si256(_mm256_slli_epi32(backward.offset, 1), _mm256_xor_si256(parity, _mm256_set1_epi32(1)));
     }
     const __m256i back = _mm256_or_si256(
-        _mm256_cmpgt_epi32(forward.bits, backward.bits),
-        _mm256_and_si256(_mm256_cmpeq_epi32(backward.bits, forward.bits), _mm256_cmpgt_epi32(fcode, bcode)));
-    const __m256i j = _mm256_blendv_epi8(_mm256_add_epi32(global, forward.offset),
+        _mm256_cmpgt_epi32(previous.bits, backward.bits),
+        _mm256_and_si256(_mm256_cmpeq_epi32(backward.bits, previous.bits), _mm256_cmpgt_epi32(fcode, bcode)));
+    const __m256i j = _mm256_blendv_epi8(_mm256_add_epi32(global, previous.offset),
                                          _mm256_sub_epi32(global, backward.offset), back);
     const __m256 d = _mm256_mul_ps(_mm256_set1_ps(2.0f),
-                                   _mm256_castsi256_ps(_mm256_blendv_epi8(forward.bits, backward.bits, back)));
-    if (p + kLanes <= tile_end) {
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(nn + w.w0 + p), j);
-      if (distance) _mm256_storeu_ps(distance + w.w0 + p, d);
+                                   _mm256_castsi256_ps(_mm256_blendv_epi8(previous.bits, backward.bits, back)));
+    if (b + kLanes <= tile_end) {
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(nn + w.w0 + b), j);
+      if (distance) _mm256_storeu_ps(distance + w.w0 + b, d);
     } else {  // the tile's last block: only its own lanes
-      const __m256i mine = _mm256_cmpgt_epi32(_mm256_set1_epi32(tile_end), slot);
-      _mm256_maskstore_epi32(nn + w.w0 + p, mine, j);
-      if (distance) _mm256_maskstore_ps(distance + w.w0 + p, mine, d);
+      const __m256i mine = _mm256_cmpgt_epi32(_mm256_set1_epi32(tile_end), _mm256_add_epi32(_mm256_set1_epi32(b), lane));
+      _mm256_maskstore_epi32(nn + w.w0 + b, mine, j);
+      if (distance) _mm256_maskstore_ps(distance + w.w0 + b, mine, d);
     }
+    previous = forward;
   }
 }
 #endif
