@@ -76,16 +76,22 @@ struct IterationsResult {
 
 #if !PLOC_CUDA
 constexpr int32_t kMergeTile = 2048;
+static_assert(kMergeTile % kWordSlots == 0, "a merge tile is whole flag words");
 
+// The flag counts of tile t: (merges << 32) | kept, as merge_flags sums them.
 struct CountTile {
   const int32_t* nn;
   int32_t count;
   uint64_t* sums;
   void operator()(int32_t t) const {
-    uint64_t s = 0;
+    uint64_t merges = 0, kept = 0;
     const int32_t end = std::min(count, (t + 1) * kMergeTile);
-    for (int32_t i = t * kMergeTile; i < end; ++i) s += merge_flags(i, nn);
-    sums[t] = s;
+    for (int32_t w = t * kMergeTile; w < end; w += kWordSlots) {
+      const FlagWord f = flag_word(w, std::min(kWordSlots, end - w), nn);
+      merges += bit_count(f.merging);
+      kept += bit_count(f.kept);
+    }
+    sums[t] = (merges << 32) | kept;
   }
 };
 
@@ -98,13 +104,15 @@ struct MergeTile {
   NodeArrays nodes;
   int32_t *new_node, *next_position;
   void operator()(int32_t t) const {
-    uint64_t prefix = offsets[t];
+    int32_t node = next_free - merges + static_cast<int32_t>(offsets[t] >> 32);
+    int32_t position = static_cast<int32_t>(offsets[t] & kKeptMask);
     const int32_t end = std::min(count, (t + 1) * kMergeTile);
-    for (int32_t i = t * kMergeTile; i < end; ++i) {
-      const uint64_t flags = merge_flags(i, nn);
-      mutual_merge_and_compaction(i, prefix, flags, merges, next_free, nn, cur, next, nodes, new_node,
-                                  next_position);
-      prefix += flags;
+    for (int32_t w = t * kMergeTile; w < end; w += kWordSlots) {
+      const int32_t n = std::min(kWordSlots, end - w);
+      const FlagWord f = flag_word(w, n, nn);
+      merge_word(w, n, f, node, position, nn, cur, next, nodes, new_node, next_position);
+      node += bit_count(f.merging);
+      position += bit_count(f.kept);
     }
   }
 };

@@ -21,6 +21,10 @@
 #include "../geometry.h"
 #include "../system.h"
 
+#if !PLOC_CUDA && defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 PLOC_DETAIL_BEGIN
 
 struct NodeArrays {
@@ -44,9 +48,27 @@ PLOC_HD uint64_t merge_flags(int32_t i, const int32_t* nn) {
   return (merging << 32) | kept;
 }
 
-// Writes slot i's part of the next cluster array and, for a merge, the new node: its box is the
-// union of the two clusters' boxes (each a node's box, in input coordinates) in the reference's
-// operand order, union(box of slot i, box of slot nn(i)). `prefix` is the
+// Slot i's merge with slot nn(i) into the new node `node`, written at `position` of the next
+// cluster array: the node's box is the union of the two clusters' boxes (each a node's box, in
+// input coordinates) in the reference's operand order, union(box of slot i, box of slot nn(i)).
+PLOC_HD void merge_pair(int32_t i, int32_t node, int32_t position, const int32_t* nn, const Cluster* cur,
+                        Cluster* next, const NodeArrays& nodes) {
+  const Cluster &a = cur[i], &b = cur[nn[i]];
+  Cluster u;
+  for (int k = 0; k < 3; ++k) {
+    u.lo[k] = union_lo(a.lo[k], b.lo[k]);
+    u.hi[k] = union_hi(a.hi[k], b.hi[k]);
+    nodes.lo[row3(node) + k] = u.lo[k];
+    nodes.hi[row3(node) + k] = u.hi[k];
+  }
+  u.id = node;
+  u.unused = 0;
+  nodes.left[node] = a.id;
+  nodes.right[node] = b.id;
+  next[position] = u;
+}
+
+// Writes slot i's part of the next cluster array and, for a merge, the new node. `prefix` is the
 // exclusive scan of the flags at i; `merges` the iteration's total; `next_free` the first id the
 // iteration's merges must stay below. Mirrors the merge and compaction loops of sequential.py.
 PLOC_HD void mutual_merge_and_compaction(int32_t i, uint64_t prefix, uint64_t flags, int32_t merges,
@@ -57,25 +79,84 @@ PLOC_HD void mutual_merge_and_compaction(int32_t i, uint64_t prefix, uint64_t fl
   const int32_t position = static_cast<int32_t>(prefix & kKeptMask);
   int32_t node = -1;
   if (merging) {
-    const Cluster &a = cur[i], &b = cur[nn[i]];
     node = next_free - merges + static_cast<int32_t>(prefix >> 32);
-    Cluster u;
-    for (int k = 0; k < 3; ++k) {
-      u.lo[k] = union_lo(a.lo[k], b.lo[k]);
-      u.hi[k] = union_hi(a.hi[k], b.hi[k]);
-      nodes.lo[row3(node) + k] = u.lo[k];
-      nodes.hi[row3(node) + k] = u.hi[k];
-    }
-    u.id = node;
-    u.unused = 0;
-    nodes.left[node] = a.id;
-    nodes.right[node] = b.id;
-    next[position] = u;
+    merge_pair(i, node, position, nn, cur, next, nodes);
   } else if (kept) {
     next[position] = cur[i];
   }
   if (new_node_out) new_node_out[i] = node;
   if (next_position_out) next_position_out[i] = kept ? position : -1;
 }
+
+#if !PLOC_CUDA
+// The native tiles take their slots 64 at a time, a flag word: the flags of the word's slots as
+// two bitmasks (bit b for slot w + b), so that the writes are loops over set bits. Whether a slot
+// merges, stays or goes then costs no branch of its own: taken per slot, as the loop above does,
+// that branch is mispredicted about every other slot, and each miss stalls the loads behind it.
+//
+//   slot w + b     0   1   2   3   4   5
+//   merging        1   0   1   0   0   0      merging: bits 0, 2   new ids node, node + 1
+//   kept           1   0   1   0   1   1      kept:    bits 0, 2, 4, 5   positions p .. p + 3
+//
+// A set bit's new id and next position are the word's first ones plus the popcount of the
+// merging or kept bits below it: the exclusive scan of merge_flags, taken a word at a time.
+constexpr int32_t kWordSlots = 64;
+
+struct FlagWord {
+  uint64_t merging = 0, kept = 0;
+};
+
+// merge_flags of the slots [w, w + n), n <= kWordSlots. The AVX2 path takes 8 slots a step with
+// one gather of nn(nn(i)); its comparisons are merge_flags' integer comparisons lane by lane, so
+// the words are the same bits.
+inline FlagWord flag_word(int32_t w, int32_t n, const int32_t* nn) {
+  FlagWord f;
+#if defined(__AVX2__)
+  if (n == kWordSlots) {
+    const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    for (int32_t b = 0; b < kWordSlots; b += 8) {
+      const __m256i i = _mm256_add_epi32(_mm256_set1_epi32(w + b), lane);
+      const __m256i j = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(nn + w + b));
+      const __m256i mutual = _mm256_cmpeq_epi32(_mm256_i32gather_epi32(nn, j, 4), i);
+      const __m256i merging = _mm256_and_si256(mutual, _mm256_cmpgt_epi32(j, i));   // i < j
+      const __m256i emptied = _mm256_and_si256(mutual, _mm256_cmpgt_epi32(i, j));   // i > j
+      f.merging |= static_cast<uint64_t>(_mm256_movemask_ps(_mm256_castsi256_ps(merging))) << b;
+      f.kept |= static_cast<uint64_t>(_mm256_movemask_ps(_mm256_castsi256_ps(emptied)) ^ 0xFF) << b;
+    }
+    return f;
+  }
+#endif
+  for (int32_t b = 0; b < n; ++b) {
+    const uint64_t flags = merge_flags(w + b, nn);
+    f.merging |= (flags >> 32) << b;
+    f.kept |= (flags & 1) << b;
+  }
+  return f;
+}
+
+inline int32_t bit_count(uint64_t bits) { return __builtin_popcountll(bits); }
+
+// mutual_merge_and_compaction for the n slots of the flag word at w, whose first merge takes id
+// `node` and whose first kept slot goes to `position`.
+inline void merge_word(int32_t w, int32_t n, const FlagWord& f, int32_t node, int32_t position, const int32_t* nn,
+                       const Cluster* cur, Cluster* next, const NodeArrays& nodes, int32_t* new_node_out,
+                       int32_t* next_position_out) {
+  for (uint64_t bits = f.merging; bits; bits &= bits - 1) {
+    const int b = __builtin_ctzll(bits);
+    const uint64_t below = (uint64_t(1) << b) - 1;
+    merge_pair(w + b, node + bit_count(f.merging & below), position + bit_count(f.kept & below), nn, cur, next,
+               nodes);
+  }
+  for (uint64_t bits = f.kept & ~f.merging; bits; bits &= bits - 1) {
+    const int b = __builtin_ctzll(bits);
+    next[position + bit_count(f.kept & ((uint64_t(1) << b) - 1))] = cur[w + b];
+  }
+  for (int32_t b = 0, v = node, p = position; b < n && (new_node_out || next_position_out); ++b) {
+    const bool merging = (f.merging >> b) & 1, kept = (f.kept >> b) & 1;
+    if (new_node_out) new_node_out[w + b] = merging ? v++ : -1;
+    if (next_position_out) next_position_out[w + b] = kept ? p++ : -1;
+  }
+}
+#endif
 
 PLOC_DETAIL_END
