@@ -134,7 +134,18 @@ inline FlagWord flag_word(int32_t w, int32_t n, const int32_t* nn) {
   return f;
 }
 
-inline int32_t bit_count(uint64_t bits) { return __builtin_popcountll(bits); }
+// The set bits of a word: one instruction where the target has POPCNT, else the classic
+// parallel bit count inline (libgcc's out-of-line one costs a call per merge).
+inline int32_t bit_count(uint64_t bits) {
+#if defined(__POPCNT__)
+  return __builtin_popcountll(bits);
+#else
+  bits -= (bits >> 1) & 0x5555555555555555ull;
+  bits = (bits & 0x3333333333333333ull) + ((bits >> 2) & 0x3333333333333333ull);
+  bits = (bits + (bits >> 4)) & 0x0F0F0F0F0F0F0F0Full;
+  return static_cast<int32_t>((bits * 0x0101010101010101ull) >> 56);
+#endif
+}
 
 // mutual_merge_and_compaction for the n slots of the flag word at w, whose first merge takes id
 // `node` and whose first kept slot goes to `position`.
