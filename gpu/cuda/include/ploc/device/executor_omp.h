@@ -14,6 +14,8 @@
 #include <mutex>
 #include <string>
 
+#include <sys/mman.h>
+
 #include "../arrays.h"
 #include "../errors.h"
 #include "../native/pool.h"
@@ -79,10 +81,24 @@ class BlockCache {
   bool fixed_ = false;  // $PLOC_NATIVE_CACHE_BYTES set the cap
 };
 
-// A new block from the system. (Transparent huge pages were tried for the large blocks, 2 MiB
-// aligned with MADV_HUGEPAGE: a cold 10M-primitive build took 8.7 s instead of 5.1 s on the
-// lab machine, the kernel's huge-page faults costing more than the 4 KiB ones they replace.)
-inline void* fresh_block(size_t bytes) { return std::malloc(bytes); }
+// A new block from the system. A build's first touch of fresh memory is most of what a cold
+// build costs beyond a warm one: on the lab's VM about 4 us per 4 KiB page (0.5-1 GB/s, two threads
+// no faster than one), against 0.1-0.4 ms per 2 MiB huge page when the kernel has one free. So a
+// block of kHugeBlockMin or more is 2 MiB-aligned, rounded up to whole huge pages and marked
+// MADV_HUGEPAGE (a hint: without a free huge page the kernel maps 4 KiB pages as before). Measured
+// cold, 8 fresh processes each, interleaved, load about 5: igea_x3 (806k) build_seconds median
+// 537 -> 335 ms; at 10M (3 and 2 processes each) 4.6 -> 3.1 s and 5.3 -> 5.9 s (the host's side of a
+// fault varies with what it last backed).
+constexpr size_t kHugePage = size_t(2) << 20;
+constexpr size_t kHugeBlockMin = size_t(1) << 20;
+inline void* fresh_block(size_t bytes) {
+  if (bytes < kHugeBlockMin) return std::malloc(bytes);
+  const size_t whole = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  void* p = std::aligned_alloc(kHugePage, whole);
+  if (p) madvise(p, whole, MADV_HUGEPAGE);  // advice only: a refusal leaves 4 KiB pages
+  return p;
+}
+
 struct OmpExecutor : ExecutorState {
   static constexpr bool kHostMemory = true;  // the caller's input is read in place
 
