@@ -11,8 +11,9 @@
 //
 // The scan runs in three phases over tiles of slots, as the GPU runs it over blocks: count each
 // tile's flags, scan the tile counts, then each tile scans its own flags from its offset and
-// writes. The native backend runs the tiles as CPU tasks; the CUDA backend as thread blocks
-// (device/iterate_cuda.cuh), calling the same per-slot functions below.
+// writes. The CUDA backend runs the tiles as thread blocks (device/iterate_cuda.cuh), a thread per
+// slot; the native backend as CPU tasks that take their slots a flag word of 64 at a time (below),
+// both writing through the same merge_pair.
 #pragma once
 
 #include <cstdint>
@@ -98,8 +99,9 @@ PLOC_HD void mutual_merge_and_compaction(int32_t i, uint64_t prefix, uint64_t fl
 //   merging        1   0   1   0   0   0      merging: bits 0, 2   new ids node, node + 1
 //   kept           1   0   1   0   1   1      kept:    bits 0, 2, 4, 5   positions p .. p + 3
 //
-// A set bit's new id and next position are the word's first ones plus the popcount of the
-// merging or kept bits below it: the exclusive scan of merge_flags, taken a word at a time.
+// A merge's new id is the word's first plus the merges before it in the word, a kept slot's next
+// position the word's first plus the popcount of the kept bits below it: the exclusive scan of
+// merge_flags, taken a word at a time.
 constexpr int32_t kWordSlots = 64;
 
 struct FlagWord {
@@ -152,11 +154,10 @@ inline int32_t bit_count(uint64_t bits) {
 inline void merge_word(int32_t w, int32_t n, const FlagWord& f, int32_t node, int32_t position, const int32_t* nn,
                        const Cluster* cur, Cluster* next, const NodeArrays& nodes, int32_t* new_node_out,
                        int32_t* next_position_out) {
+  int32_t v = node;  // the merges in slot order take consecutive ids
   for (uint64_t bits = f.merging; bits; bits &= bits - 1) {
     const int b = __builtin_ctzll(bits);
-    const uint64_t below = (uint64_t(1) << b) - 1;
-    merge_pair(w + b, node + bit_count(f.merging & below), position + bit_count(f.kept & below), nn, cur, next,
-               nodes);
+    merge_pair(w + b, v++, position + bit_count(f.kept & ((uint64_t(1) << b) - 1)), nn, cur, next, nodes);
   }
   for (uint64_t bits = f.kept & ~f.merging; bits; bits &= bits - 1) {
     const int b = __builtin_ctzll(bits);
