@@ -82,13 +82,15 @@ class BlockCache {
 };
 
 // A new block from the system. A build's first touch of fresh memory is most of what a cold
-// build costs beyond a warm one: on the lab's VM about 4 us per 4 KiB page (0.5-1 GB/s, two threads
-// no faster than one), against 0.1-0.4 ms per 2 MiB huge page when the kernel has one free. So a
-// block of kHugeBlockMin or more is 2 MiB-aligned, rounded up to whole huge pages and marked
-// MADV_HUGEPAGE (a hint: without a free huge page the kernel maps 4 KiB pages as before). Measured
-// cold, 8 fresh processes each, interleaved, load about 5: igea_x3 (806k) build_seconds median
-// 537 -> 335 ms; at 10M (3 and 2 processes each) 4.6 -> 3.1 s and 5.3 -> 5.9 s (the host's side of a
-// fault varies with what it last backed).
+// build costs beyond a warm one: on the lab's VM 0.5-1 GB/s in 4 KiB pages (4-8 us a page, two
+// threads no faster than one), usually 2-10 GB/s in 2 MiB pages, though now and then no faster
+// (the host's side of a fault varies with what it last backed). So a block of kHugeBlockMin or
+// more is 2 MiB-aligned, rounded up to whole huge pages and marked MADV_HUGEPAGE (a hint: without
+// a free huge page the kernel maps 4 KiB pages as before); the rounding costs at most one huge
+// page of resident memory per block. Measured cold as cpu_bench --cold runs it (an obvhs process,
+// then `ploc build`), 8 rounds interleaved with and without, load about 4: bunny build_seconds
+// median 28.1 -> 13.5 ms, igea_x3 286 -> 203 ms; at 10M, two runs of 2-3 fresh processes each
+// gave 4.6 -> 3.1 s and 5.3 -> 5.9 s.
 constexpr size_t kHugePage = size_t(2) << 20;
 constexpr size_t kHugeBlockMin = size_t(1) << 20;
 inline void* fresh_block(size_t bytes) {
