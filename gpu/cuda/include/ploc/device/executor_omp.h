@@ -14,6 +14,8 @@
 #include <mutex>
 #include <string>
 
+#include <sys/mman.h>
+
 #include "../arrays.h"
 #include "../errors.h"
 #include "../native/pool.h"
@@ -79,10 +81,26 @@ class BlockCache {
   bool fixed_ = false;  // $PLOC_NATIVE_CACHE_BYTES set the cap
 };
 
-// A new block from the system. (Transparent huge pages were tried for the large blocks, 2 MiB
-// aligned with MADV_HUGEPAGE: a cold 10M-primitive build took 8.7 s instead of 5.1 s on the
-// lab machine, the kernel's huge-page faults costing more than the 4 KiB ones they replace.)
-inline void* fresh_block(size_t bytes) { return std::malloc(bytes); }
+// A new block from the system. A build's first touch of fresh memory is most of what a cold
+// build costs beyond a warm one: on the lab's VM 0.5-1 GB/s in 4 KiB pages (4-8 us a page, two
+// threads no faster than one), usually 2-10 GB/s in 2 MiB pages, though now and then no faster
+// (the host's side of a fault varies with what it last backed). So a block of kHugeBlockMin or
+// more is 2 MiB-aligned, rounded up to whole huge pages and marked MADV_HUGEPAGE (a hint: without
+// a free huge page the kernel maps 4 KiB pages as before); the rounding costs at most one huge
+// page of resident memory per block. Measured cold as cpu_bench --cold runs it (an obvhs process,
+// then `ploc build`), 8 rounds interleaved with and without, load about 4: bunny build_seconds
+// median 28.1 -> 13.5 ms, igea_x3 286 -> 203 ms; at 10M, two runs of 2-3 fresh processes each
+// gave 4.6 -> 3.1 s and 5.3 -> 5.9 s.
+constexpr size_t kHugePage = size_t(2) << 20;
+constexpr size_t kHugeBlockMin = size_t(1) << 20;
+inline void* fresh_block(size_t bytes) {
+  if (bytes < kHugeBlockMin) return std::malloc(bytes);
+  const size_t whole = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  void* p = std::aligned_alloc(kHugePage, whole);
+  if (p) madvise(p, whole, MADV_HUGEPAGE);  // advice only: a refusal leaves 4 KiB pages
+  return p;
+}
+
 struct OmpExecutor : ExecutorState {
   static constexpr bool kHostMemory = true;  // the caller's input is read in place
 
