@@ -28,7 +28,9 @@
 PLOC_DETAIL_BEGIN
 
 #if !PLOC_CUDA
-constexpr int32_t kLeafPrefetch = 16;  // leaves ahead whose box InitLeaves prefetches (native)
+// Leaves ahead whose box InitLeaves prefetches (native): at 16 the gather still waited on memory
+// (64 measured 20-25% faster at 806k primitives, single thread).
+constexpr int32_t kLeafPrefetch = 64;
 #endif
 
 // Leaves N-1+i and the first cluster array, from the sorted order.
@@ -42,7 +44,7 @@ struct InitLeaves {
     const int32_t i = static_cast<int32_t>(index), p = order[i], v = n - 1 + i;
 #if !PLOC_CUDA
     // The boxes are gathered in sorted order, a random walk through the input: ask for the box
-    // kLeafPrefetch leaves ahead now, so its cache miss overlaps this leaf's work.
+    // kLeafPrefetch leaves ahead now, so its cache miss overlaps the work of the leaves between.
     if (i + kLeafPrefetch < n) __builtin_prefetch(boxes + 6 * static_cast<int64_t>(order[i + kLeafPrefetch]));
 #endif
     const float* b = boxes + 6 * static_cast<int64_t>(p);
