@@ -135,7 +135,7 @@ inline void morton_codes_30(Context& ctx, const float* boxes, int64_t n, float s
       1, n);
 }
 #elif defined(__AVX2__)
-// AVX2, 8 boxes a lane: the same operations as the AVX-512 path above, the boxes' coordinates
+// AVX2, 8 boxes a vector: the same operations as the AVX-512 path above, the boxes' coordinates
 // brought into per-axis lanes by 128-bit loads and shuffles instead of gathers (slow on AMD).
 
 // The six coordinates of boxes [i, i + 8) per axis, lane k = box i + k. Each 128-bit half takes
