@@ -34,6 +34,16 @@ inline int radix_digit(uint32_t code, int pass) {
 }
 inline int radix_digit(uint64_t pair, int pass) { return radix_digit(static_cast<uint32_t>(pair >> 32), pass); }
 
+// out[at] = value, and a request for the line a cache line past it: the next stores of the same
+// digit go there, and 1024 such streams are more lines than L1 holds, so without the request each
+// line's first store waits for it (measured 3-10% faster scatters at 806k and 10M codes). The
+// address is only a hint (a prefetch never faults), so it may lie past the array's end.
+template <class T>
+void radix_put(T* out, int64_t at, T value) {
+  __builtin_prefetch(reinterpret_cast<const void*>(reinterpret_cast<uintptr_t>(out + at) + 64), 1);
+  out[at] = value;
+}
+
 inline void radix_sort_30(Context& ctx, const uint32_t* codes, int32_t* order, int64_t n) {
   const int64_t threads = std::max(1, omp_get_max_threads());
   const int64_t chunk = std::max(kRadixMinChunk, (n + 4 * threads - 1) / (4 * threads));
@@ -76,12 +86,15 @@ inline void radix_sort_30(Context& ctx, const uint32_t* codes, int32_t* order, i
           std::copy_n(offsets.data() + c * kRadixBuckets, kRadixBuckets, h);
           const int64_t begin = c * chunk, end = std::min(n, (c + 1) * chunk);
           if (pass == 0) {
-            for (int64_t i = begin; i < end; ++i)
-              a[h[radix_digit(codes[i], 0)]++] = (static_cast<uint64_t>(codes[i]) << 32) | static_cast<uint64_t>(i);
+            for (int64_t i = begin; i < end; ++i) {
+              const uint64_t pair = (static_cast<uint64_t>(codes[i]) << 32) | static_cast<uint64_t>(i);
+              radix_put(a, h[radix_digit(codes[i], 0)]++, pair);
+            }
           } else if (pass == 1) {
-            for (int64_t i = begin; i < end; ++i) b[h[radix_digit(a[i], 1)]++] = a[i];
+            for (int64_t i = begin; i < end; ++i) radix_put(b, h[radix_digit(a[i], 1)]++, a[i]);
           } else {
-            for (int64_t i = begin; i < end; ++i) order[h[radix_digit(b[i], 2)]++] = static_cast<int32_t>(b[i]);
+            for (int64_t i = begin; i < end; ++i)
+              radix_put(order, h[radix_digit(b[i], 2)]++, static_cast<int32_t>(b[i]));
           }
         },
         1, n);

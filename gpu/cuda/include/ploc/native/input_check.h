@@ -66,7 +66,8 @@ inline int64_t check_x4(const uint32_t* u, int64_t values, uint32_t* largest, ui
       zero = _mm256_or_si256(zero, _mm256_cmpeq_epi32(x, minus_zero));
       const __m256 lo = _mm256_castsi256_ps(x);
       const __m256 hi = _mm256_loadu_ps(reinterpret_cast<const float*>(u + k + 8 * j + 3));
-      order = _mm256_or_si256(order, _mm256_and_si256(lo_lanes[j], _mm256_castps_si256(_mm256_cmp_ps(lo, hi, _CMP_GT_OQ))));
+      const __m256i above = _mm256_castps_si256(_mm256_cmp_ps(lo, hi, _CMP_GT_OQ));
+      order = _mm256_or_si256(order, _mm256_and_si256(lo_lanes[j], above));
     }
   alignas(32) uint32_t lanes[8];
   _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), big);
