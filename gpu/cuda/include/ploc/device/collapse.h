@@ -10,12 +10,20 @@
 //   states (top-down)  a child of an interior node is a leaf if collapsible, else interior;
 //                      everything below a leaf is invalid; the root is never a leaf (N > 1)
 //   compaction         one exclusive scan over (valid << 32 | leaf size) gives each kept node its
-//                      new id and each leaf its first primitive, in node order
-//   primitives         each primitive goes to its leaf at the offset of its binary leaf in the
-//                      leaf's left-to-right order (start(w) - start(leaf)).
+//                      new id and each leaf its first primitive, in node order (scan.h)
+//   primitives         each leaf writes its primitives, left to right, from its first
+//
+// What the passes keep is what a later pass reads, and no more:
+// - One byte per node holds the decision, written bottom-up, then the state, written top-down in
+//   its place: a node's parent reads the decision just before it writes the state, and no one
+//   reads the byte between.
+// - The fixed leaf size decides by n alone, so without a trace it computes no costs.
+// - A leaf places its own primitives by a walk of its subtree (PlacePrimitives), so no pass
+//   carries each node's leaf and offset down the tree.
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <vector>
 
 #include <thrust/for_each.h>
@@ -38,17 +46,18 @@ struct CollapseArrays {
   const int32_t* left;
   const int32_t* right;
   float s, c_t, c_i;
-  int32_t max_leaf;  // 0: adaptive
+  int32_t max_leaf;    // 0: adaptive
+  int32_t first_leaf;  // N - 1: ids from here on are the primitives' leaves
   int32_t* size;
-  float* cost;
-  uint8_t* collapsible;
-  uint8_t* state;
-  int32_t* start;    // first position of the node's primitives in left-to-right order
-  int32_t* leaf_of;  // for a leaf or an invalid node: the leaf above it (itself for a leaf)
+  float* cost;         // when costs are computed
+  uint8_t* state;      // collapsible (0 / 1) bottom-up, then the state top-down
   // recorded only in debug mode (null otherwise)
+  uint8_t* collapsible;
   float* area;
   float* cost_leaf;
   float* cost_interior;
+
+  PLOC_HD bool is_leaf(int32_t v) const { return v >= first_leaf; }
 };
 
 PLOC_HD float frame_area(const CollapseArrays& a, int32_t v) {
@@ -60,15 +69,16 @@ PLOC_HD float frame_area(const CollapseArrays& a, int32_t v) {
 // A primitive's leaf: always collapsible, cost_interior = inf.
 struct LeafCosts {
   CollapseArrays a;
-  int32_t first_leaf;
   PLOC_HD void operator()(int64_t k) const {
-    const int32_t v = first_leaf + static_cast<int32_t>(k);
+    const int32_t v = a.first_leaf + static_cast<int32_t>(k);
+    a.size[v] = 1;
+    a.state[v] = 1;
+    if (!a.cost) return;
     const float area = frame_area(a, v);
     const float leaf = (a.c_i * area) * 1.0f;
-    a.size[v] = 1;
     a.cost[v] = leaf;
-    a.collapsible[v] = 1;
     if (a.area) {
+      a.collapsible[v] = 1;
       a.area[v] = area;
       a.cost_leaf[v] = leaf;
       a.cost_interior[v] = INFINITY;
@@ -76,20 +86,27 @@ struct LeafCosts {
   }
 };
 
+// kCosts: the SAH costs too (the adaptive leaf size, or a trace); else the size alone.
+template <bool kCosts>
 struct InteriorCosts {
   CollapseArrays a;
   PLOC_HD void operator()(int64_t index) const {
     const int32_t v = static_cast<int32_t>(index);
     const int32_t l = a.left[v], r = a.right[v];
-    const float area = frame_area(a, v);
     const int32_t n = a.size[l] + a.size[r];
+    a.size[v] = n;
+    if (!kCosts) {
+      a.state[v] = n <= a.max_leaf;
+      return;
+    }
+    const float area = frame_area(a, v);
     const float leaf = (a.c_i * area) * static_cast<float>(n);
     const float interior = ((a.c_t * area) + a.cost[l]) + a.cost[r];
     const bool collapsible = a.max_leaf > 0 ? n <= a.max_leaf : leaf < interior;
-    a.size[v] = n;
     a.cost[v] = collapsible ? leaf : interior;
-    a.collapsible[v] = collapsible;
+    a.state[v] = collapsible;
     if (a.area) {
+      a.collapsible[v] = collapsible;
       a.area[v] = area;
       a.cost_leaf[v] = leaf;
       a.cost_interior[v] = interior;
@@ -100,79 +117,96 @@ struct InteriorCosts {
 struct RootState {
   CollapseArrays a;
   int32_t node_count;
-  PLOC_HD void operator()(int64_t) const {
-    a.state[0] = node_count == 1 ? kLeaf : kInterior;
-    a.start[0] = 0;
-    a.leaf_of[0] = 0;
-  }
+  PLOC_HD void operator()(int64_t) const { a.state[0] = node_count == 1 ? kLeaf : kInterior; }
 };
 
+// Node v's state is final (its parent's batch ran); its children's bytes still hold their decisions.
 struct ChildStates {
   CollapseArrays a;
   PLOC_HD void operator()(int64_t index) const {
     const int32_t v = static_cast<int32_t>(index);
-    const int32_t l = a.left[v], r = a.right[v];
     const uint8_t st = a.state[v];
-    const int32_t children[2] = {l, r};
+    const int32_t children[2] = {a.left[v], a.right[v]};
     for (int k = 0; k < 2; ++k) {
       const int32_t c = children[k];
-      a.state[c] = st == kInterior ? (a.collapsible[c] ? kLeaf : kInterior) : kInvalid;
-      a.leaf_of[c] = st == kInterior ? c : a.leaf_of[v];
+      a.state[c] = st == kInterior ? (a.state[c] ? kLeaf : kInterior) : kInvalid;
     }
-    a.start[l] = a.start[v];
-    a.start[r] = a.start[v] + a.size[l];
   }
 };
 
-struct KeptAndLeafSize {
-  const uint8_t* state;
-  const int32_t* size;
-  PLOC_HD uint64_t operator()(int64_t v) const {
-    const uint64_t valid = state[v] != kInvalid;
-    return (valid << 32) | (state[v] == kLeaf ? static_cast<uint64_t>(size[v]) : 0u);
-  }
-};
-
-struct WriteCollapsed {
+// The output arrays and the rows of one kept node.
+struct CollapsedTree {
   CollapseArrays a;
-  const uint64_t* scan;
+  const int32_t* order;
   float* lo;
   float* hi;
-  int32_t *left, *right, *first, *count, *new_id;
-  PLOC_HD void operator()(int64_t index) const {
-    const int32_t v = static_cast<int32_t>(index);
-    const uint8_t st = a.state[v];
-    if (new_id) new_id[v] = st == kInvalid ? -1 : static_cast<int32_t>(scan[v] >> 32);
-    if (st == kInvalid) return;
-    const int32_t u = static_cast<int32_t>(scan[v] >> 32);
+  int32_t *left, *right, *first, *count, *prims;
+
+  PLOC_HD void copy_box(int32_t u, int32_t v) const {
     for (int k = 0; k < 3; ++k) {
       lo[row3(u) + k] = a.lo[row3(v) + k];
       hi[row3(u) + k] = a.hi[row3(v) + k];
     }
-    if (st == kInterior) {
-      left[u] = static_cast<int32_t>(scan[a.left[v]] >> 32);
-      right[u] = static_cast<int32_t>(scan[a.right[v]] >> 32);
-      first[u] = -1;
-      count[u] = 0;
-    } else {
-      left[u] = -1;
-      right[u] = -1;
-      first[u] = static_cast<int32_t>(scan[v] & kKeptMask);
-      count[u] = a.size[v];
+  }
+  PLOC_HD void interior(int32_t u, int32_t v, int32_t new_left, int32_t new_right) const {
+    copy_box(u, v);
+    left[u] = new_left;
+    right[u] = new_right;
+    first[u] = -1;
+    count[u] = 0;
+  }
+  // The leaf's row, and its primitives from prims[start] in the binary tree's left-to-right order.
+  PLOC_HD void leaf(int32_t u, int32_t v, int32_t start) const {
+    copy_box(u, v);
+    left[u] = -1;
+    right[u] = -1;
+    first[u] = start;
+    count[u] = a.size[v];
+    if (!place_left_first(v, prims + start)) place_smaller_first(v, prims + start);
+  }
+  static constexpr int kStack = 32;
+  // Down the left child, the right one stacked, each primitive at the next place: no sizes read.
+  // False, with some primitives placed, where the subtree is too deep for the stack.
+  PLOC_HD bool place_left_first(int32_t v, int32_t* out) const {
+    int32_t stack[kStack];
+    int depth = 0;
+    for (int32_t w = v;;) {
+      if (a.is_leaf(w)) {
+        *out++ = order[w - a.first_leaf];
+        if (depth == 0) return true;
+        w = stack[--depth];
+      } else {
+        if (depth == kStack) return false;
+        stack[depth++] = a.right[w];
+        w = a.left[w];
+      }
     }
   }
-};
-
-struct PlacePrimitives {
-  CollapseArrays a;
-  const uint64_t* scan;
-  const int32_t* order;
-  int32_t first_leaf;
-  int32_t* prims;
-  PLOC_HD void operator()(int64_t i) const {
-    const int32_t w = first_leaf + static_cast<int32_t>(i);
-    const int32_t leaf = a.leaf_of[w];
-    prims[static_cast<int32_t>(scan[leaf] & kKeptMask) + (a.start[w] - a.start[leaf])] = order[i];
+  // Down the smaller child, the larger one stacked with its offset: the stack holds at most
+  // log2(size) <= 30 entries, since the walk is inside each stacked node's sibling, which has at
+  // most half its parent's primitives.
+  PLOC_HD void place_smaller_first(int32_t v, int32_t* out) const {
+    int32_t stack_node[kStack], stack_offset[kStack];
+    int depth = 0;
+    int32_t w = v, offset = 0;
+    for (;;) {
+      if (a.is_leaf(w)) {
+        out[offset] = order[w - a.first_leaf];
+        if (depth == 0) return;
+        --depth;
+        w = stack_node[depth];
+        offset = stack_offset[depth];
+        continue;
+      }
+      const int32_t l = a.left[w], r = a.right[w];
+      const int32_t nl = a.size[l], nr = a.size[r];
+      const bool left_smaller = nl <= nr;
+      stack_node[depth] = left_smaller ? r : l;
+      stack_offset[depth] = left_smaller ? offset + nl : offset;
+      ++depth;
+      w = left_smaller ? l : r;
+      offset = left_smaller ? offset : offset + nl;
+    }
   }
 };
 
@@ -181,48 +215,176 @@ void parallel_range(Context& ctx, const char* what, int32_t begin, int32_t end, 
   for_each_index(ctx, what, begin, end, f);
 }
 
+#if PLOC_CUDA
+struct KeptAndLeafSize {
+  CollapseArrays a;
+  PLOC_HD uint64_t operator()(int64_t index) const {
+    const int32_t v = static_cast<int32_t>(index);
+    const uint64_t valid = a.state[v] != kInvalid;
+    return (valid << 32) | (a.state[v] == kLeaf ? static_cast<uint64_t>(a.size[v]) : 0u);
+  }
+};
+
+struct WriteCollapsed {
+  CollapsedTree tree;
+  const uint64_t* scan;
+  int32_t* new_id;  // trace only
+  PLOC_HD int32_t id(int32_t v) const { return static_cast<int32_t>(scan[v] >> 32); }
+  PLOC_HD void operator()(int64_t index) const {
+    const int32_t v = static_cast<int32_t>(index);
+    const uint8_t st = tree.a.state[v];
+    if (new_id) new_id[v] = st == kInvalid ? -1 : id(v);
+    if (st == kInterior) tree.interior(id(v), v, id(tree.a.left[v]), id(tree.a.right[v]));
+    if (st == kLeaf) tree.leaf(id(v), v, static_cast<int32_t>(scan[v] & kKeptMask));
+  }
+};
+
+// The kept nodes' rows; returns their count. `alloc(kept)` allocates the output arrays into `tree`.
+template <class Allocate>
+int32_t compact(Context& ctx, int32_t m, CollapsedTree& tree, Allocate alloc, int32_t* new_id) {
+  DeviceArray<uint64_t> scan(m + 1, ctx, "collapse: compaction scan");
+  const uint64_t total = exclusive_scan(ctx, "collapse: compaction scan", KeptAndLeafSize{tree.a}, m, scan.data());
+  const int32_t kept = static_cast<int32_t>(total >> 32);
+  alloc(kept);
+  parallel_range(ctx, "collapse: compaction", 0, m, WriteCollapsed{tree, scan.data(), new_id});
+  return kept;
+}
+#else
+// Block b's kept and leaf bits from its 64 state bytes, 8 at a time: a state byte is 0, 1 or 2,
+// so bit 0 of (x | x >> 1) is "kept" and bit 1 of x is "leaf", and one multiply gathers bit 0
+// of each of the 8 bytes into the top byte (byte k to bit 56 + k).
+struct StateBlock {
+  CollapseArrays a;
+  int32_t m;
+  uint64_t* leaf_words;
+  static uint64_t gather8(uint64_t x) { return ((x & 0x0101010101010101ull) * 0x0102040810204080ull) >> 56; }
+  BlockBits operator()(int64_t b) const {
+    uint64_t kept = 0, leaves = 0;
+    const int64_t first = 64 * b;
+    if (first + 64 <= m) {
+      for (int k = 0; k < 8; ++k) {
+        uint64_t x;
+        std::memcpy(&x, a.state + first + 8 * k, 8);
+        kept |= gather8(x | x >> 1) << (8 * k);
+        leaves |= gather8(x >> 1) << (8 * k);
+      }
+    } else {
+      for (int64_t v = first; v < m; ++v) {
+        kept |= uint64_t(a.state[v] != kInvalid) << (v - first);
+        leaves |= uint64_t(a.state[v] == kLeaf) << (v - first);
+      }
+    }
+    uint64_t sum = 0;
+    for (uint64_t w = leaves; w; w &= w - 1) sum += static_cast<uint64_t>(a.size[first + lowest_bit(w)]);
+    leaf_words[b] = leaves;
+    return {kept, sum};
+  }
+};
+
+// One tile of kScanTile nodes, from the tile's offsets, in node order; the kept nodes found by
+// their bits, a node's new id the kept bits below it, its children's new ids by rank.
+struct WriteCollapsedTile {
+  CollapsedTree tree;
+  const BitRanks* ranks;
+  const uint64_t* leaf_words;
+  void operator()(int64_t t) const {
+    const CollapseArrays& a = tree.a;
+    const uint64_t offset = ranks->tile_offset(t);
+    int32_t u = static_cast<int32_t>(offset >> 32), start = static_cast<int32_t>(offset & kKeptMask);
+    for (int64_t b = t * kBlocksPerTile; b < (t + 1) * kBlocksPerTile; ++b) {
+      const uint64_t kept = ranks->word(b), leaves = leaf_words[b];
+      const auto id = [&](int bit) { return u + popcount64(kept & ((uint64_t(1) << bit) - 1)); };
+      for (uint64_t w = kept & ~leaves; w; w &= w - 1) {
+        const int bit = lowest_bit(w);
+        const int32_t v = static_cast<int32_t>(64 * b + bit);
+        tree.interior(id(bit), v, ranks->rank(a.left[v]), ranks->rank(a.right[v]));
+      }
+      for (uint64_t w = leaves; w; w &= w - 1) {
+        const int bit = lowest_bit(w);
+        const int32_t v = static_cast<int32_t>(64 * b + bit);
+        tree.leaf(id(bit), v, start);
+        start += a.size[v];
+      }
+      u += popcount64(kept);
+    }
+  }
+};
+
+struct NewIds {
+  const uint8_t* state;
+  const BitRanks* ranks;
+  int32_t* new_id;
+  void operator()(int64_t v) const { new_id[v] = state[v] == kInvalid ? -1 : ranks->rank(v); }
+};
+
+template <class Allocate>
+int32_t compact(Context& ctx, int32_t m, CollapsedTree& tree, Allocate alloc, int32_t* new_id) {
+  const int64_t tiles = (m + kScanTile - 1) / kScanTile;
+  DeviceArray<uint64_t> leaf_words(tiles * kBlocksPerTile, ctx, "collapse: leaf bits");
+  const BitRanks ranks(ctx, "collapse: compaction scan", m, StateBlock{tree.a, m, leaf_words.data()});
+  const int32_t kept = static_cast<int32_t>(ranks.total() >> 32);
+  alloc(kept);
+  for_each_index(ctx, "collapse: compaction", 0, ranks.tiles(), WriteCollapsedTile{tree, &ranks, leaf_words.data()},
+                 1, m);
+  if (new_id) for_each_index(ctx, "trace: new ids", 0, m, NewIds{tree.a.state, &ranks, new_id});
+  return kept;
+}
+#endif
+
 // Collapses the binary tree (device arrays) into `out`; `batch_begin` has one entry per
 // iteration plus one: b(0) = N - 1, ..., b(K) = 0. Records collapse/* into `trace` when given;
 // with `out` null the tree stays on the device and is dropped (the benchmark).
 inline void collapse(Context& ctx, int32_t n, const NodeArrays& nodes, const int32_t* order, float s,
                      const Config& config, const std::vector<int32_t>& batch_begin, Bvh* out, Trace* trace) {
   const int32_t m = 2 * n - 1;
-  DeviceArray<int32_t> size(m, ctx, "collapse: subtree sizes"), start(m, ctx, "collapse: primitive offsets"),
-      leaf_of(m, ctx, "collapse: leaf of each node");
-  DeviceArray<float> cost(m, ctx, "collapse: costs");
-  DeviceArray<uint8_t> collapsible(m, ctx, "collapse: decisions"), state(m, ctx, "collapse: states");
+  const bool adaptive = config.leaves == Config::kAdaptive;
+  const bool costs = adaptive || trace;
+  DeviceArray<int32_t> size(m, ctx, "collapse: subtree sizes");
+  DeviceArray<float> cost;
+  if (costs) cost = DeviceArray<float>(m, ctx, "collapse: costs");
+  DeviceArray<uint8_t> state(m, ctx, "collapse: decisions, then states");
+  DeviceArray<uint8_t> collapsible;
   DeviceArray<float> area, cost_leaf, cost_interior;
   if (trace) {
+    collapsible = DeviceArray<uint8_t>(m, ctx, "trace: decisions");
     area = DeviceArray<float>(m, ctx, "trace: areas");
     cost_leaf = DeviceArray<float>(m, ctx, "trace: leaf costs");
     cost_interior = DeviceArray<float>(m, ctx, "trace: interior costs");
   }
   const CollapseArrays a{nodes.lo, nodes.hi, nodes.left, nodes.right, s, config.c_t, config.c_i,
-                         config.leaves == Config::kAdaptive ? 0 : config.leaves, size.data(),
-                         cost.data(), collapsible.data(), state.data(), start.data(), leaf_of.data(), area.data(),
-                         cost_leaf.data(), cost_interior.data()};
+                         adaptive ? 0 : config.leaves, n - 1, size.data(), cost.data(), state.data(),
+                         collapsible.data(), area.data(), cost_leaf.data(), cost_interior.data()};
 
-  parallel_range(ctx, "collapse: leaf costs", 0, n, LeafCosts{a, n - 1});
+  parallel_range(ctx, "collapse: leaf costs", 0, n, LeafCosts{a});
   const int32_t batches = static_cast<int32_t>(batch_begin.size()) - 1;
-  for (int32_t t = 0; t < batches; ++t)
-    parallel_range(ctx, "collapse: interior costs", batch_begin[t + 1], batch_begin[t], InteriorCosts{a});
+  for (int32_t t = 0; t < batches; ++t) {
+    if (costs) parallel_range(ctx, "collapse: interior costs", batch_begin[t + 1], batch_begin[t], InteriorCosts<true>{a});
+    else parallel_range(ctx, "collapse: interior sizes", batch_begin[t + 1], batch_begin[t], InteriorCosts<false>{a});
+  }
   parallel_range(ctx, "collapse: root state", 0, 1, RootState{a, m});
   for (int32_t t = batches - 1; t >= 0; --t)
     parallel_range(ctx, "collapse: child states", batch_begin[t + 1], batch_begin[t], ChildStates{a});
 
-  DeviceArray<uint64_t> scan(m + 1, ctx, "collapse: compaction scan");
-  const uint64_t total =
-      exclusive_scan(ctx, "collapse: compaction scan", KeptAndLeafSize{state.data(), size.data()}, m, scan.data());
-  const int32_t kept = static_cast<int32_t>(total >> 32);
-  DeviceArray<float> lo(3 * static_cast<size_t>(kept), ctx, "BVH boxes"), hi(3 * static_cast<size_t>(kept), ctx, "BVH boxes");
-  DeviceArray<int32_t> left(kept, ctx, "BVH children"), right(kept, ctx, "BVH children"),
-      first(kept, ctx, "BVH leaf ranges"), count(kept, ctx, "BVH leaf ranges"), prims(n, ctx, "BVH primitives");
+  DeviceArray<float> lo, hi;
+  DeviceArray<int32_t> left, right, first, count, prims(n, ctx, "BVH primitives");
   DeviceArray<int32_t> new_id;
   if (trace) new_id = DeviceArray<int32_t>(m, ctx, "trace: new ids");
-  parallel_range(ctx, "collapse: compaction", 0, m,
-                 WriteCollapsed{a, scan.data(), lo.data(), hi.data(), left.data(), right.data(), first.data(),
-                                count.data(), new_id.data()});
-  parallel_range(ctx, "collapse: primitives", 0, n, PlacePrimitives{a, scan.data(), order, n - 1, prims.data()});
+  CollapsedTree tree{a, order, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, prims.data()};
+  const auto alloc = [&](int32_t kept) {
+    lo = DeviceArray<float>(3 * static_cast<size_t>(kept), ctx, "BVH boxes");
+    hi = DeviceArray<float>(3 * static_cast<size_t>(kept), ctx, "BVH boxes");
+    left = DeviceArray<int32_t>(kept, ctx, "BVH children");
+    right = DeviceArray<int32_t>(kept, ctx, "BVH children");
+    first = DeviceArray<int32_t>(kept, ctx, "BVH leaf ranges");
+    count = DeviceArray<int32_t>(kept, ctx, "BVH leaf ranges");
+    tree.lo = lo.data();
+    tree.hi = hi.data();
+    tree.left = left.data();
+    tree.right = right.data();
+    tree.first = first.data();
+    tree.count = count.data();
+  };
+  compact(ctx, m, tree, alloc, new_id.data());
 
   if (out) {
     out->lo = lo.to_host();

@@ -1,13 +1,26 @@
-// Exclusive scans of uint64 values produced per index, for the passes that scan once per build
-// (the collapse's compaction). CUDA: Thrust's scan (CUB's decoupled look-back) on the stream.
-// Native: Thrust's OpenMP system scans sequentially, so the scan runs in the same three tile
-// phases as the merge pass (tile sums, a scan of the sums, each tile from its offset).
+// The compaction scan of the collapse: for each kept node its new id (the number of kept nodes
+// before it) and, packed beside it, the sum of a value (the leaf sizes) over the kept nodes before.
+//
+// CUDA: one exclusive scan of uint64 (kept << 32 | value) per node, Thrust's scan (CUB's decoupled
+// look-back) on the stream; node v's prefix is scan[v].
+// Native: the ranks of a bitmask. Each 64-node block keeps one bit per node (kept or not) and the
+// count of kept nodes in its tile before it; each tile of kScanTile nodes its (kept, value) offset:
+//
+//   node        0 1 2 3 4 5 6 7 | 8 ...      (blocks of 4 drawn, of 64 in the code)
+//   kept        1 1 0 1 0 0 1 1 | 1
+//   block       [ 1101 ][ 0011 ]  block prefix 0, 3 (within the tile)
+//   rank(7) = tile offset + 3 + popcount(0011 below bit 3) = 4
+//
+// so a rank is three loads (from arrays of m/64 and m/8192 entries, which stay in cache) and a
+// popcount, and the compaction need not write an id per node and read it back by gather. The
+// ranks are built in one pass over the nodes, tiles in parallel; the tile offsets are a short
+// sequential scan of the tile totals.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
-#include <thrust/for_each.h>
 #include <thrust/iterator/counting_iterator.h>
 #include <thrust/iterator/transform_iterator.h>
 #include <thrust/scan.h>
@@ -16,38 +29,7 @@
 
 PLOC_DETAIL_BEGIN
 
-constexpr int32_t kScanTile = 8192;
-
-#if !PLOC_CUDA
-template <class Value>
-struct TileSum {
-  Value value;
-  int64_t n;
-  uint64_t* sums;
-  void operator()(int64_t t) const {
-    uint64_t s = 0;
-    const int64_t end = std::min<int64_t>(n, (t + 1) * kScanTile);
-    for (int64_t i = t * kScanTile; i < end; ++i) s += value(i);
-    sums[t] = s;
-  }
-};
-template <class Value>
-struct TileScan {
-  Value value;
-  int64_t n;
-  const uint64_t* offsets;
-  uint64_t* out;
-  void operator()(int64_t t) const {
-    uint64_t s = offsets[t];
-    const int64_t end = std::min<int64_t>(n, (t + 1) * kScanTile);
-    for (int64_t i = t * kScanTile; i < end; ++i) {
-      out[i] = s;
-      s += value(i);
-    }
-  }
-};
-#endif
-
+#if PLOC_CUDA
 // Zero past the end, so a scan of n + 1 elements leaves the total in out[n].
 template <class Value>
 struct Guarded {
@@ -60,28 +42,80 @@ struct Guarded {
 // `value` is a PLOC_HD functor of the index; `what` names the pass (Context::launched).
 template <class Value>
 uint64_t exclusive_scan(Context& ctx, const char* what, Value value, int64_t n, uint64_t* out) {
-#if PLOC_CUDA
   auto in = thrust::make_transform_iterator(thrust::counting_iterator<int64_t>(0), Guarded<Value>{value, n});
   thrust::exclusive_scan(ctx.exec(), in, in + n + 1, out, uint64_t{0});
   ctx.launched(what);
   uint64_t total = 0;
   download(ctx, &total, out + n, 1);
   return total;
-#else
-  (void)what;
-  const int64_t tiles = (n + kScanTile - 1) / kScanTile;
-  std::vector<uint64_t> sums(static_cast<size_t>(tiles));
-  for_each_index(ctx, "scan: tile sums", 0, tiles, TileSum<Value>{value, n, sums.data()}, 1);
-  uint64_t total = 0;
-  for (auto& s : sums) {
-    const uint64_t v = s;
-    s = total;
-    total += v;
-  }
-  for_each_index(ctx, "scan: tiles", 0, tiles, TileScan<Value>{value, n, sums.data(), out}, 1);
-  out[n] = total;
-  return total;
-#endif
 }
+#else
+constexpr int32_t kScanTile = 8192;
+constexpr int32_t kBlocksPerTile = kScanTile / 64;
+
+inline int popcount64(uint64_t x) { return __builtin_popcountll(x); }
+inline int lowest_bit(uint64_t x) { return __builtin_ctzll(x); }
+
+// The bits and value sum of one block: `block(b)` of the functor BitRanks is built from.
+struct BlockBits {
+  uint64_t kept;  // bit k: element 64·b + k is kept
+  uint64_t sum;   // the kept elements' values, summed
+};
+
+// The scan as ranks of a bitmask (head comment), over `n` elements in blocks of 64; `block(b)`
+// gives block b's BlockBits (the values' total must fit 32 bits), the blocks of a tile in order.
+class BitRanks {
+ public:
+  template <class Block>
+  BitRanks(Context& ctx, const char* what, int64_t n, Block block)
+      : tiles_((n + kScanTile - 1) / kScanTile), words_(tiles_ * kBlocksPerTile, ctx, what),
+        block_prefix_(tiles_ * kBlocksPerTile, ctx, what), offsets_(static_cast<size_t>(tiles_) + 1) {
+    for_each_index(ctx, what, 0, tiles_, Build<Block>{this, block}, 1, n);
+    uint64_t total = 0;
+    for (int64_t t = 0; t < tiles_; ++t) {
+      const uint64_t sum = offsets_[t];
+      offsets_[t] = total;
+      total += sum;
+    }
+    offsets_[tiles_] = total;
+  }
+
+  int64_t tiles() const { return tiles_; }
+  // Kept elements before tile t in the high 32 bits, the sum of their values in the low 32.
+  uint64_t tile_offset(int64_t t) const { return offsets_[t]; }
+  uint64_t total() const { return offsets_[tiles_]; }
+  // The kept bits of elements 64·b ... 64·b + 63.
+  uint64_t word(int64_t b) const { return words_.data()[b]; }
+  // Kept elements before i (i itself kept or not).
+  int32_t rank(int64_t i) const {
+    const int64_t b = i >> 6;
+    const uint64_t below = words_.data()[b] & ((uint64_t(1) << (i & 63)) - 1);
+    return static_cast<int32_t>(offsets_[i / kScanTile] >> 32) + block_prefix_.data()[b] + popcount64(below);
+  }
+
+ private:
+  template <class Block>
+  struct Build {
+    BitRanks* r;
+    Block block;
+    void operator()(int64_t t) const {
+      uint64_t count = 0, sum = 0;
+      for (int64_t b = t * kBlocksPerTile; b < (t + 1) * kBlocksPerTile; ++b) {
+        const BlockBits bits = block(b);
+        r->words_.data()[b] = bits.kept;
+        r->block_prefix_.data()[b] = static_cast<int32_t>(count);
+        count += popcount64(bits.kept);
+        sum += bits.sum;
+      }
+      r->offsets_[t] = (count << 32) + sum;
+    }
+  };
+
+  int64_t tiles_;
+  DeviceArray<uint64_t> words_;
+  DeviceArray<int32_t> block_prefix_;  // kept elements of the block's tile before the block
+  std::vector<uint64_t> offsets_;      // per tile, then the total
+};
+#endif
 
 PLOC_DETAIL_END
