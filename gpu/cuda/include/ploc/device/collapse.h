@@ -40,6 +40,12 @@ PLOC_DETAIL_BEGIN
 
 constexpr uint8_t kInvalid = 0, kInterior = 1, kLeaf = 2;  // trace.STATE_*
 
+// A node's primitive count and SAH cost, side by side: the bottom-up pass reads both of each child.
+struct Subtree {
+  int32_t size;
+  float cost;  // when costs are computed
+};
+
 struct CollapseArrays {
   const float* lo;
   const float* hi;
@@ -48,8 +54,8 @@ struct CollapseArrays {
   float s, c_t, c_i;
   int32_t max_leaf;    // 0: adaptive
   int32_t first_leaf;  // N - 1: ids from here on are the primitives' leaves
-  int32_t* size;
-  float* cost;         // when costs are computed
+  bool costs;          // the SAH costs too (the adaptive leaf size, or a trace); else the sizes alone
+  Subtree* subtree;
   uint8_t* state;      // collapsible (0 / 1) bottom-up, then the state top-down
   // recorded only in debug mode (null otherwise)
   uint8_t* collapsible;
@@ -71,12 +77,12 @@ struct LeafCosts {
   CollapseArrays a;
   PLOC_HD void operator()(int64_t k) const {
     const int32_t v = a.first_leaf + static_cast<int32_t>(k);
-    a.size[v] = 1;
+    a.subtree[v].size = 1;
     a.state[v] = 1;
-    if (!a.cost) return;
+    if (!a.costs) return;
     const float area = frame_area(a, v);
     const float leaf = (a.c_i * area) * 1.0f;
-    a.cost[v] = leaf;
+    a.subtree[v].cost = leaf;
     if (a.area) {
       a.collapsible[v] = 1;
       a.area[v] = area;
@@ -86,24 +92,25 @@ struct LeafCosts {
   }
 };
 
-// kCosts: the SAH costs too (the adaptive leaf size, or a trace); else the size alone.
+// kCosts: CollapseArrays::costs, as a template argument for the inner loop.
 template <bool kCosts>
 struct InteriorCosts {
   CollapseArrays a;
   PLOC_HD void operator()(int64_t index) const {
     const int32_t v = static_cast<int32_t>(index);
     const int32_t l = a.left[v], r = a.right[v];
-    const int32_t n = a.size[l] + a.size[r];
-    a.size[v] = n;
+    const Subtree sl = a.subtree[l], sr = a.subtree[r];
+    const int32_t n = sl.size + sr.size;
+    a.subtree[v].size = n;
     if (!kCosts) {
       a.state[v] = n <= a.max_leaf;
       return;
     }
     const float area = frame_area(a, v);
     const float leaf = (a.c_i * area) * static_cast<float>(n);
-    const float interior = ((a.c_t * area) + a.cost[l]) + a.cost[r];
+    const float interior = ((a.c_t * area) + sl.cost) + sr.cost;
     const bool collapsible = a.max_leaf > 0 ? n <= a.max_leaf : leaf < interior;
-    a.cost[v] = collapsible ? leaf : interior;
+    a.subtree[v].cost = collapsible ? leaf : interior;
     a.state[v] = collapsible;
     if (a.area) {
       a.collapsible[v] = collapsible;
@@ -161,7 +168,7 @@ struct CollapsedTree {
     left[u] = -1;
     right[u] = -1;
     first[u] = start;
-    count[u] = a.size[v];
+    count[u] = a.subtree[v].size;
     if (!place_left_first(v, prims + start)) place_smaller_first(v, prims + start);
   }
   static constexpr int kStack = 32;
@@ -199,7 +206,7 @@ struct CollapsedTree {
         continue;
       }
       const int32_t l = a.left[w], r = a.right[w];
-      const int32_t nl = a.size[l], nr = a.size[r];
+      const int32_t nl = a.subtree[l].size, nr = a.subtree[r].size;
       const bool left_smaller = nl <= nr;
       stack_node[depth] = left_smaller ? r : l;
       stack_offset[depth] = left_smaller ? offset + nl : offset;
@@ -207,6 +214,17 @@ struct CollapsedTree {
       w = left_smaller ? l : r;
       offset = left_smaller ? offset : offset + nl;
     }
+  }
+};
+
+// The trace's arrays of sizes and costs.
+struct SplitSubtrees {
+  const Subtree* subtree;
+  int32_t* size;
+  float* cost;
+  PLOC_HD void operator()(int64_t v) const {
+    size[v] = subtree[v].size;
+    cost[v] = subtree[v].cost;
   }
 };
 
@@ -221,7 +239,7 @@ struct KeptAndLeafSize {
   PLOC_HD uint64_t operator()(int64_t index) const {
     const int32_t v = static_cast<int32_t>(index);
     const uint64_t valid = a.state[v] != kInvalid;
-    return (valid << 32) | (a.state[v] == kLeaf ? static_cast<uint64_t>(a.size[v]) : 0u);
+    return (valid << 32) | (a.state[v] == kLeaf ? static_cast<uint64_t>(a.subtree[v].size) : 0u);
   }
 };
 
@@ -275,7 +293,7 @@ struct StateBlock {
       }
     }
     uint64_t sum = 0;
-    for (uint64_t w = leaves; w; w &= w - 1) sum += static_cast<uint64_t>(a.size[first + lowest_bit(w)]);
+    for (uint64_t w = leaves; w; w &= w - 1) sum += static_cast<uint64_t>(a.subtree[first + lowest_bit(w)].size);
     leaf_words[b] = leaves;
     return {kept, sum};
   }
@@ -303,7 +321,7 @@ struct WriteCollapsedTile {
         const int bit = lowest_bit(w);
         const int32_t v = static_cast<int32_t>(64 * b + bit);
         tree.leaf(id(bit), v, start);
-        start += a.size[v];
+        start += a.subtree[v].size;
       }
       u += popcount64(kept);
     }
@@ -339,9 +357,7 @@ inline void collapse(Context& ctx, int32_t n, const NodeArrays& nodes, const int
   const int32_t m = 2 * n - 1;
   const bool adaptive = config.leaves == Config::kAdaptive;
   const bool costs = adaptive || trace;
-  DeviceArray<int32_t> size(m, ctx, "collapse: subtree sizes");
-  DeviceArray<float> cost;
-  if (costs) cost = DeviceArray<float>(m, ctx, "collapse: costs");
+  DeviceArray<Subtree> subtree(m, ctx, "collapse: subtree sizes and costs");
   DeviceArray<uint8_t> state(m, ctx, "collapse: decisions, then states");
   DeviceArray<uint8_t> collapsible;
   DeviceArray<float> area, cost_leaf, cost_interior;
@@ -352,7 +368,7 @@ inline void collapse(Context& ctx, int32_t n, const NodeArrays& nodes, const int
     cost_interior = DeviceArray<float>(m, ctx, "trace: interior costs");
   }
   const CollapseArrays a{nodes.lo, nodes.hi, nodes.left, nodes.right, s, config.c_t, config.c_i,
-                         adaptive ? 0 : config.leaves, n - 1, size.data(), cost.data(), state.data(),
+                         adaptive ? 0 : config.leaves, n - 1, costs, subtree.data(), state.data(),
                          collapsible.data(), area.data(), cost_leaf.data(), cost_interior.data()};
 
   parallel_range(ctx, "collapse: leaf costs", 0, n, LeafCosts{a});
@@ -396,6 +412,9 @@ inline void collapse(Context& ctx, int32_t n, const NodeArrays& nodes, const int
     out->prims = prims.to_host();
   }
   if (trace) {
+    DeviceArray<int32_t> size(m, ctx, "trace: subtree sizes");
+    DeviceArray<float> cost(m, ctx, "trace: costs");
+    parallel_range(ctx, "trace: sizes and costs", 0, m, SplitSubtrees{subtree.data(), size.data(), cost.data()});
     trace->primitives = size.to_host();
     trace->area = area.to_host();
     trace->cost_leaf = cost_leaf.to_host();
