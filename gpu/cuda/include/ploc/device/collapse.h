@@ -18,8 +18,10 @@
 //   its place: a node's parent reads the decision just before it writes the state, and no one
 //   reads the byte between.
 // - The fixed leaf size decides by n alone, so without a trace it computes no costs.
-// - A leaf places its own primitives by a walk of its subtree (PlacePrimitives), so no pass
+// - A leaf places its own primitives by a walk of its subtree (CollapsedTree::leaf), so no pass
 //   carries each node's leaf and offset down the tree.
+// - A primitive's leaf is collapsible and has one primitive: the leaf pass writes these, so the
+//   bottom-up pass reads every child alike.
 #pragma once
 
 #include <cstdint>
