@@ -74,6 +74,22 @@ PLOC_HD float frame_area(const CollapseArrays& a, int32_t v) {
   return surface_area(a.lo[b] * s, a.lo[b + 1] * s, a.lo[b + 2] * s, a.hi[b] * s, a.hi[b + 1] * s, a.hi[b + 2] * s);
 }
 
+// The bottom-up pass reads its nodes in order but their children's entries by gather, which the
+// CPU's prefetchers do not follow: native, each node asks early for the children's entries of the
+// node kAhead on, so the gathers overlap (measured on the lab machine, one thread: the pass 28 %
+// faster at 10M primitives, about 8 % at 806k). CUDA: nothing.
+constexpr int32_t kAhead = 12;
+PLOC_HD void prefetch_children(const CollapseArrays& a, int32_t v) {
+#if !PLOC_CUDA
+  if (v + kAhead < a.first_leaf) {
+    __builtin_prefetch(a.subtree + a.left[v + kAhead]);
+    __builtin_prefetch(a.subtree + a.right[v + kAhead]);
+  }
+#else
+  (void)a, (void)v;
+#endif
+}
+
 // A primitive's leaf: always collapsible, cost_interior = inf.
 struct LeafCosts {
   CollapseArrays a;
@@ -100,6 +116,7 @@ struct InteriorCosts {
   CollapseArrays a;
   PLOC_HD void operator()(int64_t index) const {
     const int32_t v = static_cast<int32_t>(index);
+    prefetch_children(a, v);
     const int32_t l = a.left[v], r = a.right[v];
     const Subtree sl = a.subtree[l], sr = a.subtree[r];
     const int32_t n = sl.size + sr.size;
