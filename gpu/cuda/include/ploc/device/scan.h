@@ -9,7 +9,7 @@
 //   node        0 1 2 3 4 5 6 7 | 8 ...      (blocks of 4 drawn, of 64 in the code)
 //   kept        1 1 0 1 0 0 1 1 | 1
 //   block       [ 1101 ][ 0011 ]  block prefix 0, 3 (within the tile)
-//   rank(7) = tile offset + 3 + popcount(0011 below bit 3) = 4
+//   rank(7) = tile offset 0 + block prefix 3 + popcount(block bits below node 7: 001) = 4
 //
 // so a rank is three loads (from arrays of m/64 and m/8192 entries, which stay in cache) and a
 // popcount, and the compaction need not write an id per node and read it back by gather. The
