@@ -93,6 +93,18 @@ PLOC_HD float cluster_distance(const Cluster* c, int32_t p, int32_t q, float s) 
                     b.lo[1] * s, b.lo[2] * s, b.hi[0] * s, b.hi[1] * s, b.hi[2] * s);
 }
 
+// Slot k of a window's six box rows (struct of arrays) in the normalised frame, as the CPU tiles
+// keep them: the cluster's box scaled as cluster_distance scales it.
+PLOC_HD void scale_box_into(const Cluster& c, float s, int64_t k, float* lx, float* ly, float* lz, float* hx,
+                            float* hy, float* hz) {
+  lx[k] = c.lo[0] * s;
+  ly[k] = c.lo[1] * s;
+  lz[k] = c.lo[2] * s;
+  hx[k] = c.hi[0] * s;
+  hy[k] = c.hi[1] * s;
+  hz[k] = c.hi[2] * s;
+}
+
 // The direct schedule: cluster i evaluates all its 2r candidates itself (no shared window).
 PLOC_HD uint64_t nearest_key_direct(const Cluster* b, int32_t i, int32_t count, int32_t radius, Ties ties,
                                     float s) {

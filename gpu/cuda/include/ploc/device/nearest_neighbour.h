@@ -67,15 +67,7 @@ struct WindowTileSearch {
     // The window's boxes in the normalised frame, struct of arrays, indexed by slot.
     float* lx = window.data() - w.w0;
     float *ly = lx + size, *lz = ly + size, *hx = lz + size, *hy = hx + size, *hz = hy + size;
-    for (int32_t p = w.w0; p < w.w1; ++p) {
-      const Cluster& c = clusters[p];
-      lx[p] = c.lo[0] * s;
-      ly[p] = c.lo[1] * s;
-      lz[p] = c.lo[2] * s;
-      hx[p] = c.hi[0] * s;
-      hy[p] = c.hi[1] * s;
-      hz[p] = c.hi[2] * s;
-    }
+    for (int32_t p = w.w0; p < w.w1; ++p) scale_box_into(clusters[p], s, p, lx, ly, lz, hx, hy, hz);
     uint64_t* key = keys.data() - w.w0;  // indexed by slot
     for (int32_t o = 1; o <= radius; ++o) {
       const int32_t p0 = std::max(w.w0, w.s - o), p1 = std::min(w.e, w.w1 - o);

@@ -162,15 +162,7 @@ inline void window_tile_avx2(const Cluster* clusters, float s, int32_t count, in
       scale_clusters_x8(window + ready, scale, lx, ly, lz, hx, hy, hz, ready);
     }
     if (end == size)
-      for (; ready < size; ++ready) {
-        const Cluster& c = window[ready];
-        lx[ready] = c.lo[0] * s;
-        ly[ready] = c.lo[1] * s;
-        lz[ready] = c.lo[2] * s;
-        hx[ready] = c.hi[0] * s;
-        hy[ready] = c.hi[1] * s;
-        hz[ready] = c.hi[2] * s;
-      }
+      for (; ready < size; ++ready) scale_box_into(window[ready], s, ready, lx, ly, lz, hx, hy, hz);
   };
 
   const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);

@@ -85,13 +85,7 @@ inline void window_tile_avx512(const Cluster* clusters, float s, int32_t count, 
     // A tile's window is a short stream (B + 2r clusters of 32 bytes): asking for the clusters
     // kWindowPrefetch ahead keeps the loads ahead of the hardware prefetcher's ramp-up.
     _mm_prefetch(reinterpret_cast<const char*>(clusters + w.w0 + k + kWindowPrefetch), _MM_HINT_T0);
-    const Cluster& c = clusters[w.w0 + k];
-    lx[k] = c.lo[0] * s;
-    ly[k] = c.lo[1] * s;
-    lz[k] = c.lo[2] * s;
-    hx[k] = c.hi[0] * s;
-    hy[k] = c.hi[1] * s;
-    hz[k] = c.hi[2] * s;
+    scale_box_into(clusters[w.w0 + k], s, k, lx, ly, lz, hx, hy, hz);
   }
   for (int32_t k = size; k < stride; ++k) lx[k] = ly[k] = lz[k] = hx[k] = hy[k] = hz[k] = 0.0f;
 
