@@ -23,6 +23,17 @@
 
 PLOC_DETAIL_BEGIN
 
+constexpr size_t kHugePage = size_t(2) << 20;
+constexpr size_t kHugeBlockMin = size_t(1) << 20;
+
+// The bytes a block for `bytes` really holds (fresh_block: a large block is whole huge pages).
+// The cache files blocks by it, so a request takes any freed block of its capacity: at 10M
+// primitives the node children (2N - 1 int32) get the radix sort's pairs (N uint64), 4 bytes
+// smaller and the same huge pages, instead of 160 MB of fresh memory.
+constexpr size_t block_capacity(size_t bytes) {
+  return bytes < kHugeBlockMin ? bytes : (bytes + kHugePage - 1) / kHugePage * kHugePage;
+}
+
 // The native backend's cache of freed blocks, shared by every thread's Context (a mutex: a build
 // takes a few dozen blocks). At most kCacheBytes stay cached, or twice the largest build's peak
 // working memory when that is more (keep_for): rebuilding while the previous build's outputs are
@@ -50,6 +61,7 @@ class BlockCache {
     }
   }
   void* take(size_t bytes) {
+    bytes = block_capacity(bytes);
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = blocks_.find(bytes);
     if (it == blocks_.end()) return nullptr;
@@ -59,6 +71,7 @@ class BlockCache {
     return p;
   }
   void give_back(void* p, size_t bytes) noexcept {
+    bytes = block_capacity(bytes);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (cached_ + bytes <= cap_) {
@@ -91,11 +104,9 @@ class BlockCache {
 // then `ploc build`), 8 rounds interleaved with and without, load about 4: bunny build_seconds
 // median 28.1 -> 13.5 ms, igea_x3 286 -> 203 ms; at 10M, two runs of 2-3 fresh processes each
 // gave 4.6 -> 3.1 s and 5.3 -> 5.9 s.
-constexpr size_t kHugePage = size_t(2) << 20;
-constexpr size_t kHugeBlockMin = size_t(1) << 20;
 inline void* fresh_block(size_t bytes) {
   if (bytes < kHugeBlockMin) return std::malloc(bytes);
-  const size_t whole = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  const size_t whole = block_capacity(bytes);
   void* p = std::aligned_alloc(kHugePage, whole);
   if (p) madvise(p, whole, MADV_HUGEPAGE);  // advice only: a refusal leaves 4 KiB pages
   return p;
