@@ -174,6 +174,26 @@ def test_triangles_are_accepted(native):
                                                                             "robust", "1").digest
 
 
+@pytest.mark.parametrize("crowded", [False, True], ids=["buckets", "one-crowded-bucket"])
+def test_sort_of_millions_of_codes_is_the_stable_order(native, crowded):
+    """From 2^21 codes the native sort splits the pairs by their top digit and sorts each bucket in
+    cache (device/radix_sort.h msd_sort_30), or runs three LSD passes over the whole array when one
+    bucket would hold too many (here all but one box in a corner of the frame): either way the
+    leaf order is the reference's stable sort of the reference's codes."""
+    from ploc.reference.spec import vectorized
+    from ploc.reference.spec.geometry import frame_exponent, frame_scale
+
+    rng = np.random.default_rng(25)
+    lo = rng.random(((1 << 21) + 4099, 3), dtype=np.float32)
+    if crowded:
+        lo[1:] *= np.float32(1e-3)
+    boxes = np.stack([lo, lo + np.float32(1e-4)], axis=1)
+    s = frame_scale(frame_exponent(boxes))
+    _, codes = vectorized.morton_codes(boxes[:, 0] * s, boxes[:, 1] * s, Config())
+    output = native.build_native(boxes, Config())
+    np.testing.assert_array_equal(output.bvh.prims, vectorized.sort(codes))
+
+
 def flat_scene(flat_axes: tuple, n: int = 300) -> np.ndarray:
     """Random small boxes whose centroids do not spread along `flat_axes`.
 
