@@ -4,15 +4,16 @@
 // equal codes keep input order: the order is (code, index), as CUB's radix sort gives the CUDA
 // backend over the same bits. Two ways, the same order:
 //
-// - lsd_sort_30, up to kMsdMinCodes codes: three LSD passes over the whole array. Their two pair
-//   arrays (16 bytes a code) then stay in the L3 cache, and it does the least work per element.
+// - lsd_sort_30, below kMsdMinCodes codes: three LSD passes over the whole array, whose two pair
+//   arrays (16 bytes a code) then stay in the caches.
 // - msd_sort_30, from kMsdMinCodes on, where those arrays stream through memory three times,
 //   each scattered store paying a read for ownership too: one pass over the codes splits the
 //   pairs by their top digit into 1024 buckets, then each bucket sorts by its two low digits with
-//   two LSD passes through a scratch buffer that stays in the core's L2 cache, the last writing
-//   the indices straight into `order`; only the split streams through memory. Measured on igea
-//   tiled 3, 6 and 12 times and dragon_res2 50 times (0.8M, 1.6M, 3.2M and 10M codes, load 2-3):
-//   LSD 3.35 / 13.8 / 29.0 / 108 ms, MSD 3.64 / 14.4 / 27.1 / 91.
+//   two LSD passes through scratch buffers that stay in the core's L2 cache, and its indices go
+//   to `order` in one sequential copy; only the split streams through memory. Measured (best of
+//   9, load 2.7) at 69k / 203k / 269k / 806k / 1.6M / 10M codes (bunny, dragon_res2, igea,
+//   igea_x3, igea_x6, dragon_res2_x50): LSD 1.03 / 2.31 / 2.91 / 4.83 / 9.00 / 65.8 ms, MSD
+//   1.44 / 2.08 / 2.38 / 4.35 / 7.19 / 41.7.
 //
 // Why MSD gives the same order: a pair is the uint64 code << 32 | index, so the (code, index)
 // order is the ascending order of these distinct keys. The split is stable, so a bucket holds its
@@ -53,7 +54,7 @@ constexpr int kRadixBuckets = 1 << kRadixBits;
 constexpr int kRadixPasses = 3;                // 30 bits
 constexpr int kRadixLanes = 4;                 // 2 lanes measured no faster than 1 on dragon_res2_x50, 8 no faster than 4
 constexpr int64_t kRadixMinChunk = 8192;       // below this a chunk's counts cost more than it sorts
-constexpr int64_t kMsdMinCodes = int64_t(1) << 21;  // crossover measured between 1.6M and 3.2M codes
+constexpr int64_t kMsdMinCodes = int64_t(1) << 17;  // the crossover, between 69k and 203k codes (above)
 // The largest bucket msd_sort_30 takes: 512 KB of pairs, a core's L2 cache here (dragon_res2_x50's
 // largest of 899 buckets holds 24,884); a larger one would spill with its scratch to L3.
 constexpr int64_t kBucketInCache = 64 * 1024;
@@ -196,23 +197,35 @@ inline void lsd_sort_30(Context& ctx, const uint32_t* codes, int32_t* order, int
                [&](int32_t at, int64_t i) { radix_put(order, at, static_cast<int32_t>(b[i])); });
 }
 
+// A thread's buffers for the buckets it sorts, reused for every bucket so that they stay in its
+// L2 cache and their scattered stores cost no memory traffic.
+struct BucketScratch {
+  std::vector<uint64_t> pairs = std::vector<uint64_t>(kBucketInCache);
+  std::vector<int32_t> order = std::vector<int32_t>(kBucketInCache);
+};
+
 // One bucket of the split: `count` pairs in index order sharing their top digit, sorted by the
-// two low digits into `out` as indices. The first pass scatters into `scratch`, which the
-// thread reuses for every bucket, so it stays in cache and its stores cost no memory traffic.
-// Each pass counts its own input, in cache by then: counting both digits in the one read of the
-// first pass (its lanes for the second pass known from the low digit) measured 5-10% slower,
-// its two sets of lane counters filling the L1 cache.
-inline void sort_bucket(const uint64_t* in, int64_t count, uint64_t* scratch, int32_t* out) {
+// two low digits into `out` as indices. Both passes scatter into the thread's scratch, and the
+// sorted indices then go to `out` in one sequential copy: scattered straight into `out`, each
+// store met a line not yet in cache (measured per element on dragon_res2_x50's buckets: 13.5
+// cycles against 11.3 through the scratch, on igea_x3's 15.4 against 14.4). Each pass counts its
+// own input, in cache by then: counting both digits in the first pass's one read (its lanes for
+// the second pass known from the low digit) measured 5-10% slower, its two sets of lane counters
+// filling the L1 cache.
+inline void sort_bucket(const uint64_t* in, int64_t count, BucketScratch& scratch, int32_t* out) {
+  uint64_t* const pairs = scratch.pairs.data();
+  int32_t* const order = scratch.order.data();
   const Lanes lanes = equal_lanes(0, count);
   DigitRow at[kRadixLanes];
   const auto low = [&](int64_t i) { return radix_digit(in[i], 0); };
   count_lanes(lanes, at, low);
   place_rows(at, kRadixLanes, 0);
-  scatter_lanes(lanes, at, low, [&](int32_t to, int64_t i) { scratch[to] = in[i]; });
-  const auto middle = [&](int64_t i) { return radix_digit(scratch[i], 1); };
+  scatter_lanes(lanes, at, low, [&](int32_t to, int64_t i) { pairs[to] = in[i]; });
+  const auto middle = [&](int64_t i) { return radix_digit(pairs[i], 1); };
   count_lanes(lanes, at, middle);
   place_rows(at, kRadixLanes, 0);
-  scatter_lanes(lanes, at, middle, [&](int32_t to, int64_t i) { out[to] = static_cast<int32_t>(scratch[i]); });
+  scatter_lanes(lanes, at, middle, [&](int32_t to, int64_t i) { order[to] = static_cast<int32_t>(pairs[i]); });
+  std::copy_n(order, count, out);
 }
 
 // The split by the top digit, then every bucket in cache; false, having written nothing to
@@ -237,9 +250,8 @@ inline bool msd_sort_30(Context& ctx, const uint32_t* codes, int32_t* order, int
       [&](int64_t d) {
         const int64_t begin = bucket[d], count = bucket[d + 1] - begin;
         if (count == 0) return;
-        thread_local std::vector<uint64_t> scratch;
-        if (static_cast<int64_t>(scratch.size()) < count) scratch.resize(static_cast<size_t>(kBucketInCache));
-        sort_bucket(pairs + begin, count, scratch.data(), order + begin);
+        thread_local BucketScratch scratch;
+        sort_bucket(pairs + begin, count, scratch, order + begin);
       },
       1, n);
   return true;
