@@ -52,11 +52,12 @@ PLOC_DETAIL_BEGIN
 constexpr int kRadixBits = 10;
 constexpr int kRadixBuckets = 1 << kRadixBits;
 constexpr int kRadixPasses = 3;                // 30 bits
-constexpr int kRadixLanes = 4;                 // 2 lanes measured no faster than 1 on dragon_res2_x50, 8 no faster than 4
+constexpr int kRadixLanes = 4;                 // per in-bucket pass 1 lane 8 cycles an element, 2: 6-8, 4: 3.1-3.9, 8: 3.2-4.0
 constexpr int64_t kRadixMinChunk = 8192;       // below this a chunk's counts cost more than it sorts
 constexpr int64_t kMsdMinCodes = int64_t(1) << 17;  // the crossover, between 69k and 203k codes (above)
-// The largest bucket msd_sort_30 takes: 512 KB of pairs, a core's L2 cache here (dragon_res2_x50's
-// largest of 899 buckets holds 24,884); a larger one would spill with its scratch to L3.
+// The largest bucket msd_sort_30 takes, 512 KB of pairs: a larger one and its scratch would spill
+// from the L2 cache (512 KB a core here) to L3, and would hold one thread long (dragon_res2_x50's
+// largest of 899 buckets holds 24,884 pairs, its average 11,264).
 constexpr int64_t kBucketInCache = 64 * 1024;
 
 // One row of digit counts, or of positions. Positions are int32: a build has at most 2^30 - 1
@@ -109,23 +110,24 @@ void for_each_in_lanes(const Lanes& lanes, F f) {
     for (int64_t i = lanes.at[l] + together; i < lanes.at[l + 1]; ++i) f(l, i);
 }
 
-// rows[l][d] = the elements of lane l whose digit(i) is d.
 inline void clear_rows(DigitRow* rows) {
   for (int l = 0; l < kRadixLanes; ++l) std::fill_n(rows[l].at, kRadixBuckets, 0);
 }
+
+// rows[l][d] = the elements of lane l whose digit(i) is d.
 template <class Digit>
 void count_lanes(const Lanes& lanes, DigitRow* rows, Digit digit) {
   clear_rows(rows);
   for_each_in_lanes(lanes, [&](int l, int64_t i) { ++rows[l][digit(i)]; });
 }
 
-// Counts become first positions, from `first` on: digits in order, the rows in order within a
-// digit. Rows are the lanes of the chunks in index order, so this keeps every scatter stable.
-inline void place_rows(DigitRow* rows, int64_t count_rows, int32_t first) {
+// Counts become first positions: digits in order, the rows in order within a digit. Rows are the
+// lanes of the chunks in index order, so this keeps every scatter stable.
+inline void place_rows(DigitRow* rows, int64_t count_rows) {
   int32_t base[kRadixBuckets] = {};
   for (int64_t r = 0; r < count_rows; ++r)
     for (int d = 0; d < kRadixBuckets; ++d) base[d] += rows[r][d];
-  int32_t running = first;
+  int32_t running = 0;
   for (int d = 0; d < kRadixBuckets; ++d) {
     const int32_t k = base[d];
     base[d] = running;
@@ -158,7 +160,7 @@ class RadixPlan {
   template <class Digit>
   void count(Context& ctx, const char* what, Digit digit) {
     for_each_index(ctx, what, 0, chunks_, [&](int64_t c) { count_lanes(lanes(c), rows(c), digit); }, 1, n_);
-    place_rows(rows_.data(), chunks_ * kRadixLanes, 0);
+    place_rows(rows_.data(), chunks_ * kRadixLanes);
   }
   int64_t digit_begin(int d) const { return rows_[0][d]; }  // the first lane's first position
   template <class Digit, class Put>
@@ -197,8 +199,8 @@ inline void lsd_sort_30(Context& ctx, const uint32_t* codes, int32_t* order, int
                [&](int32_t at, int64_t i) { radix_put(order, at, static_cast<int32_t>(b[i])); });
 }
 
-// A thread's buffers for the buckets it sorts, reused for every bucket so that they stay in its
-// L2 cache and their scattered stores cost no memory traffic.
+// A thread's buffers for the buckets it sorts (768 KB, kept for the thread's life), reused for
+// every bucket so that they stay in its cache and their scattered stores cost no memory traffic.
 struct BucketScratch {
   std::vector<uint64_t> pairs = std::vector<uint64_t>(kBucketInCache);
   std::vector<int32_t> order = std::vector<int32_t>(kBucketInCache);
@@ -219,11 +221,11 @@ inline void sort_bucket(const uint64_t* in, int64_t count, BucketScratch& scratc
   DigitRow at[kRadixLanes];
   const auto low = [&](int64_t i) { return radix_digit(in[i], 0); };
   count_lanes(lanes, at, low);
-  place_rows(at, kRadixLanes, 0);
+  place_rows(at, kRadixLanes);
   scatter_lanes(lanes, at, low, [&](int32_t to, int64_t i) { pairs[to] = in[i]; });
   const auto middle = [&](int64_t i) { return radix_digit(pairs[i], 1); };
   count_lanes(lanes, at, middle);
-  place_rows(at, kRadixLanes, 0);
+  place_rows(at, kRadixLanes);
   scatter_lanes(lanes, at, middle, [&](int32_t to, int64_t i) { order[to] = static_cast<int32_t>(pairs[i]); });
   std::copy_n(order, count, out);
 }
