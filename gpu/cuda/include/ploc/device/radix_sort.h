@@ -30,7 +30,8 @@
 // the same digit, and one counter incremented on consecutive elements waits for its own last
 // store each time: four lanes interleaved put other lanes' work between those increments
 // (measured per in-bucket pass on igea_x3 and dragon_res2_x50: 8 cycles an element with one
-// lane, 3.1-3.9 with four; the three LSD passes at 806k codes 4.96 -> 3.35 ms). The global passes
+// lane, 3.1-3.9 with four; the three LSD passes at 806k codes: 4.96 ms with one, 3.35 with four;
+// at 10M codes the split 29.5 ms with one, 22.6 with four, at load 3). The global passes
 // give each thread a few chunks of four lanes, claimed dynamically (context.h for_each_index), so
 // both cores share every pass even at 70k codes. A pair travels as one uint64, code above index,
 // so a lane writes one stream per digit, not two (keys and indices apart), and each element is
