@@ -176,7 +176,7 @@ def test_triangles_are_accepted(native):
 
 @pytest.mark.parametrize("crowded", [False, True], ids=["buckets", "one-crowded-bucket"])
 def test_sort_of_many_codes_is_the_stable_order(native, crowded):
-    """From 2^17 codes the native sort splits the pairs by their top digit and sorts each bucket in
+    """From 640k codes the native sort splits the pairs by their top digit and sorts each bucket in
     cache (device/radix_sort.h msd_sort_30), or runs three LSD passes over the whole array when one
     bucket would hold too many (here all but one box in a corner of the frame): either way the
     leaf order is the reference's stable sort of the reference's codes."""
@@ -184,7 +184,7 @@ def test_sort_of_many_codes_is_the_stable_order(native, crowded):
     from ploc.reference.spec.geometry import frame_exponent, frame_scale
 
     rng = np.random.default_rng(25)
-    lo = rng.random((300_007, 3), dtype=np.float32)
+    lo = rng.random((700_001, 3), dtype=np.float32)
     if crowded:
         lo[1:] *= np.float32(1e-3)
     boxes = np.stack([lo, lo + np.float32(1e-4)], axis=1)

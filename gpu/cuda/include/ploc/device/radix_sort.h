@@ -11,9 +11,9 @@
 //   pairs by their top digit into 1024 buckets, then each bucket sorts by its two low digits with
 //   two LSD passes through scratch buffers that stay in the core's L2 cache, and its indices go
 //   to `order` in one sequential copy; only the split streams through memory. Measured (best of
-//   9, load 2.7) at 69k / 203k / 269k / 806k / 1.6M / 10M codes (bunny, dragon_res2, igea,
-//   igea_x3, igea_x6, dragon_res2_x50): LSD 1.03 / 2.31 / 2.91 / 4.83 / 9.00 / 65.8 ms, MSD
-//   1.44 / 2.08 / 2.38 / 4.35 / 7.19 / 41.7.
+//   9, three runs each, load 2.5; ms, LSD / MSD): igea 269k 1.84-2.08 / 1.82-2.92, igea_x2 537k
+//   3.98-4.32 / 2.97-4.48, bunny_x8 556k 4.11-4.96 / 5.15-5.48, igea_x3 806k 6.21-6.80 /
+//   5.99-6.17, and at load 2.7 igea_x6 1.6M 9.00 / 7.19, dragon_res2_x50 10M 65.8 / 41.7.
 //
 // Why MSD gives the same order: a pair is the uint64 code << 32 | index, so the (code, index)
 // order is the ascending order of these distinct keys. The split is stable, so a bucket holds its
@@ -55,7 +55,7 @@ constexpr int kRadixBuckets = 1 << kRadixBits;
 constexpr int kRadixPasses = 3;                // 30 bits
 constexpr int kRadixLanes = 4;                 // per in-bucket pass 1 lane 8 cycles an element, 2: 6-8, 4: 3.1-3.9, 8: 3.2-4.0
 constexpr int64_t kRadixMinChunk = 8192;       // below this a chunk's counts cost more than it sorts
-constexpr int64_t kMsdMinCodes = int64_t(1) << 17;  // the crossover, between 69k and 203k codes (above)
+constexpr int64_t kMsdMinCodes = 640 * 1024;  // the crossover, between 556k and 806k codes (above)
 // The largest bucket msd_sort_30 takes, 512 KB of pairs: a larger one and its scratch would spill
 // from the L2 cache (512 KB a core here) to L3, and would hold one thread long (dragon_res2_x50's
 // largest of 899 buckets holds 24,884 pairs, its average 11,264).
