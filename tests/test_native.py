@@ -184,7 +184,8 @@ def test_sort_of_many_codes_is_the_stable_order(native, crowded):
     from ploc.reference.spec.geometry import frame_exponent, frame_scale
 
     rng = np.random.default_rng(25)
-    lo = rng.random((700_001, 3), dtype=np.float32)
+    lo = rng.random((350_001, 3), dtype=np.float32)
+    lo = np.concatenate([lo, lo[::-1]])  # every code twice, far apart: the order of equal codes is the index order
     if crowded:
         lo[1:] *= np.float32(1e-3)
     boxes = np.stack([lo, lo + np.float32(1e-4)], axis=1)
