@@ -37,6 +37,9 @@
 #include "context.h"
 #include "merge.h"
 #include "scan.h"
+#if !PLOC_CUDA
+#include "../native/prefetch.h"
+#endif
 
 PLOC_DETAIL_BEGIN
 
@@ -74,19 +77,22 @@ PLOC_HD float frame_area(const CollapseArrays& a, int32_t v) {
   return surface_area(a.lo[b] * s, a.lo[b + 1] * s, a.lo[b + 2] * s, a.hi[b] * s, a.hi[b + 1] * s, a.hi[b + 2] * s);
 }
 
-// The bottom-up pass reads its nodes in order but their children's entries by gather, which the
-// CPU's prefetchers do not follow: native, each node asks early for the children's entries of the
-// node kAhead on, so the gathers overlap (measured on the lab machine, one thread: the pass 28 %
-// faster at 10M primitives, about 8 % at 806k). CUDA: nothing.
-constexpr int32_t kAhead = 12;
-PLOC_HD void prefetch_children(const CollapseArrays& a, int32_t v) {
+// The two passes over the batches read their nodes in order but each child's entry (the
+// bottom-up pass its Subtree, the top-down pass its state byte) by gather, which the CPU's
+// prefetchers do not follow: native, each node asks early for the children's entries of the node
+// kAhead on, so the gathers overlap (prefetch.h: a prefetch the compiler keeps). Measured on the
+// lab machine at 10M primitives, two threads, best of 8 builds in one process: the bottom-up pass
+// 81 -> 50 ms (kAhead 24 to 48 alike, 12 slower), the top-down pass 29.3 -> 27.8 ms. CUDA: nothing.
+constexpr int32_t kAhead = 32;
+template <class Entry>
+PLOC_HD void prefetch_children(const CollapseArrays& a, const Entry* entries, int32_t v) {
 #if !PLOC_CUDA
   if (v + kAhead < a.first_leaf) {
-    __builtin_prefetch(a.subtree + a.left[v + kAhead]);
-    __builtin_prefetch(a.subtree + a.right[v + kAhead]);
+    prefetch(entries + a.left[v + kAhead]);
+    prefetch(entries + a.right[v + kAhead]);
   }
 #else
-  (void)a, (void)v;
+  (void)a, (void)entries, (void)v;
 #endif
 }
 
@@ -116,7 +122,7 @@ struct InteriorCosts {
   CollapseArrays a;
   PLOC_HD void operator()(int64_t index) const {
     const int32_t v = static_cast<int32_t>(index);
-    prefetch_children(a, v);
+    prefetch_children(a, a.subtree, v);
     const int32_t l = a.left[v], r = a.right[v];
     const Subtree sl = a.subtree[l], sr = a.subtree[r];
     const int32_t n = sl.size + sr.size;
@@ -151,6 +157,7 @@ struct ChildStates {
   CollapseArrays a;
   PLOC_HD void operator()(int64_t index) const {
     const int32_t v = static_cast<int32_t>(index);
+    prefetch_children(a, a.state, v);
     const uint8_t st = a.state[v];
     const int32_t children[2] = {a.left[v], a.right[v]};
     for (int k = 0; k < 2; ++k) {
