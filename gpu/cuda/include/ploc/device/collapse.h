@@ -82,7 +82,8 @@ PLOC_HD float frame_area(const CollapseArrays& a, int32_t v) {
 // prefetchers do not follow: native, each node asks early for the children's entries of the node
 // kAhead on, so the gathers overlap (prefetch.h: a prefetch the compiler keeps). Measured on the
 // lab machine at 10M primitives, two threads, best of 8 builds in one process: the bottom-up pass
-// 81 -> 50 ms (kAhead 24 to 48 alike, 12 slower), the top-down pass 29.3 -> 27.8 ms. CUDA: nothing.
+// 81 -> 53 ms, the top-down pass 26 -> 23 ms; kAhead 24 to 48 alike, 12 about 25 % slower in the
+// bottom-up pass. CUDA: nothing.
 constexpr int32_t kAhead = 32;
 template <class Entry>
 PLOC_HD void prefetch_children(const CollapseArrays& a, const Entry* entries, int32_t v) {
