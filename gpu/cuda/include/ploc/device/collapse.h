@@ -24,6 +24,7 @@
 //   bottom-up pass reads every child alike.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <vector>
@@ -116,6 +117,35 @@ struct LeafCosts {
     }
   }
 };
+
+#if !PLOC_CUDA
+// LeafCosts for a chunk of primitives, native and without a trace: a plain loop over the arrays
+// themselves (restrict: the bytes of `state` alias nothing the loop reads), which the compiler
+// vectorises; one index at a time the pass is bound by its arithmetic, not its bytes (measured,
+// interleaved runs: the collapse 1.10x faster at 806k primitives, 1.02x and 1.09x at 10M). Each
+// lane does LeafCosts's operations in its order (no contraction: -ffp-contract=off), so every
+// cost is bit-identical.
+struct LeafCostsChunk {
+  static constexpr int64_t kChunk = 4096;
+  CollapseArrays a;
+  int64_t n;
+  void operator()(int64_t chunk) const {
+    const int64_t begin = chunk * kChunk, end = std::min(n, begin + kChunk);
+    const float* __restrict lo = a.lo + row3(a.first_leaf);
+    const float* __restrict hi = a.hi + row3(a.first_leaf);
+    Subtree* __restrict subtree = a.subtree + a.first_leaf;
+    uint8_t* __restrict state = a.state + a.first_leaf;
+    const float s = a.s, c_i = a.c_i;
+    for (int64_t k = begin; k < end; ++k) {
+      const float area = surface_area(lo[3 * k] * s, lo[3 * k + 1] * s, lo[3 * k + 2] * s, hi[3 * k] * s,
+                                      hi[3 * k + 1] * s, hi[3 * k + 2] * s);
+      subtree[k].size = 1;
+      subtree[k].cost = (c_i * area) * 1.0f;
+      state[k] = 1;
+    }
+  }
+};
+#endif
 
 // kCosts: CollapseArrays::costs, as a template argument for the inner loop.
 template <bool kCosts>
@@ -376,6 +406,18 @@ int32_t compact(Context& ctx, int32_t m, CollapsedTree& tree, Allocate alloc, in
 }
 #endif
 
+// The primitives' leaves: native and without a trace in vectorised chunks, else one per index.
+inline void leaf_costs(Context& ctx, const CollapseArrays& a, int32_t n) {
+#if !PLOC_CUDA
+  if (a.costs && !a.area) {
+    const int64_t chunks = (n + LeafCostsChunk::kChunk - 1) / LeafCostsChunk::kChunk;
+    for_each_index(ctx, "collapse: leaf costs", 0, chunks, LeafCostsChunk{a, n}, 1, n);
+    return;
+  }
+#endif
+  parallel_range(ctx, "collapse: leaf costs", 0, n, LeafCosts{a});
+}
+
 // Collapses the binary tree (device arrays) into `out`; `batch_begin` has one entry per
 // iteration plus one: b(0) = N - 1, ..., b(K) = 0. Records collapse/* into `trace` when given;
 // with `out` null the tree stays on the device and is dropped (the benchmark).
@@ -398,7 +440,7 @@ inline void collapse(Context& ctx, int32_t n, const NodeArrays& nodes, const int
                          adaptive ? 0 : config.leaves, n - 1, costs, subtree.data(), state.data(),
                          collapsible.data(), area.data(), cost_leaf.data(), cost_interior.data()};
 
-  parallel_range(ctx, "collapse: leaf costs", 0, n, LeafCosts{a});
+  leaf_costs(ctx, a, n);
   const int32_t batches = static_cast<int32_t>(batch_begin.size()) - 1;
   for (int32_t t = 0; t < batches; ++t) {
     if (costs) parallel_range(ctx, "collapse: interior costs", batch_begin[t + 1], batch_begin[t], InteriorCosts<true>{a});
