@@ -24,6 +24,7 @@
 //   bottom-up pass reads every child alike.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <vector>
@@ -37,6 +38,9 @@
 #include "context.h"
 #include "merge.h"
 #include "scan.h"
+#if !PLOC_CUDA
+#include "../native/prefetch.h"
+#endif
 
 PLOC_DETAIL_BEGIN
 
@@ -74,19 +78,23 @@ PLOC_HD float frame_area(const CollapseArrays& a, int32_t v) {
   return surface_area(a.lo[b] * s, a.lo[b + 1] * s, a.lo[b + 2] * s, a.hi[b] * s, a.hi[b + 1] * s, a.hi[b + 2] * s);
 }
 
-// The bottom-up pass reads its nodes in order but their children's entries by gather, which the
-// CPU's prefetchers do not follow: native, each node asks early for the children's entries of the
-// node kAhead on, so the gathers overlap (measured on the lab machine, one thread: the pass 28 %
-// faster at 10M primitives, about 8 % at 806k). CUDA: nothing.
-constexpr int32_t kAhead = 12;
-PLOC_HD void prefetch_children(const CollapseArrays& a, int32_t v) {
+// The two passes over the batches read their nodes in order but each child's entry (the
+// bottom-up pass its Subtree, the top-down pass its state byte) by gather, which the CPU's
+// prefetchers do not follow: native, each node asks early for the children's entries of the node
+// kAhead on, so the gathers overlap (prefetch.h: a prefetch the compiler keeps). Measured on the
+// lab machine at 10M primitives, two threads, best of 8 builds in one process: the bottom-up pass
+// 81 -> 53 ms, the top-down pass 26 -> 23 ms; kAhead 24 to 48 alike, 12 about 25 % slower in the
+// bottom-up pass. CUDA: nothing.
+constexpr int32_t kAhead = 32;
+template <class Entry>
+PLOC_HD void prefetch_children(const CollapseArrays& a, const Entry* entries, int32_t v) {
 #if !PLOC_CUDA
   if (v + kAhead < a.first_leaf) {
-    __builtin_prefetch(a.subtree + a.left[v + kAhead]);
-    __builtin_prefetch(a.subtree + a.right[v + kAhead]);
+    prefetch(entries + a.left[v + kAhead]);
+    prefetch(entries + a.right[v + kAhead]);
   }
 #else
-  (void)a, (void)v;
+  (void)a, (void)entries, (void)v;
 #endif
 }
 
@@ -110,13 +118,42 @@ struct LeafCosts {
   }
 };
 
+#if !PLOC_CUDA
+// LeafCosts for a chunk of primitives, native and without a trace: a plain loop over the arrays
+// themselves (restrict: the bytes of `state` alias nothing the loop reads), which the compiler
+// vectorises; one index at a time the pass is bound by its arithmetic, not its bytes (measured,
+// interleaved runs: the collapse 1.10x faster at 806k primitives, 1.02x and 1.09x at 10M). Each
+// lane does LeafCosts's operations in its order (no contraction: -ffp-contract=off), so every
+// cost is bit-identical.
+struct LeafCostsChunk {
+  static constexpr int64_t kChunk = 4096;
+  CollapseArrays a;
+  int64_t n;
+  void operator()(int64_t chunk) const {
+    const int64_t begin = chunk * kChunk, end = std::min(n, begin + kChunk);
+    const float* __restrict lo = a.lo + row3(a.first_leaf);
+    const float* __restrict hi = a.hi + row3(a.first_leaf);
+    Subtree* __restrict subtree = a.subtree + a.first_leaf;
+    uint8_t* __restrict state = a.state + a.first_leaf;
+    const float s = a.s, c_i = a.c_i;
+    for (int64_t k = begin; k < end; ++k) {
+      const float area = surface_area(lo[3 * k] * s, lo[3 * k + 1] * s, lo[3 * k + 2] * s, hi[3 * k] * s,
+                                      hi[3 * k + 1] * s, hi[3 * k + 2] * s);
+      subtree[k].size = 1;
+      subtree[k].cost = (c_i * area) * 1.0f;
+      state[k] = 1;
+    }
+  }
+};
+#endif
+
 // kCosts: CollapseArrays::costs, as a template argument for the inner loop.
 template <bool kCosts>
 struct InteriorCosts {
   CollapseArrays a;
   PLOC_HD void operator()(int64_t index) const {
     const int32_t v = static_cast<int32_t>(index);
-    prefetch_children(a, v);
+    prefetch_children(a, a.subtree, v);
     const int32_t l = a.left[v], r = a.right[v];
     const Subtree sl = a.subtree[l], sr = a.subtree[r];
     const int32_t n = sl.size + sr.size;
@@ -151,6 +188,7 @@ struct ChildStates {
   CollapseArrays a;
   PLOC_HD void operator()(int64_t index) const {
     const int32_t v = static_cast<int32_t>(index);
+    prefetch_children(a, a.state, v);
     const uint8_t st = a.state[v];
     const int32_t children[2] = {a.left[v], a.right[v]};
     for (int k = 0; k < 2; ++k) {
@@ -368,6 +406,18 @@ int32_t compact(Context& ctx, int32_t m, CollapsedTree& tree, Allocate alloc, in
 }
 #endif
 
+// The primitives' leaves: native and without a trace in vectorised chunks, else one per index.
+inline void leaf_costs(Context& ctx, const CollapseArrays& a, int32_t n) {
+#if !PLOC_CUDA
+  if (a.costs && !a.area) {
+    const int64_t chunks = (n + LeafCostsChunk::kChunk - 1) / LeafCostsChunk::kChunk;
+    for_each_index(ctx, "collapse: leaf costs", 0, chunks, LeafCostsChunk{a, n}, 1, n);
+    return;
+  }
+#endif
+  parallel_range(ctx, "collapse: leaf costs", 0, n, LeafCosts{a});
+}
+
 // Collapses the binary tree (device arrays) into `out`; `batch_begin` has one entry per
 // iteration plus one: b(0) = N - 1, ..., b(K) = 0. Records collapse/* into `trace` when given;
 // with `out` null the tree stays on the device and is dropped (the benchmark).
@@ -390,7 +440,7 @@ inline void collapse(Context& ctx, int32_t n, const NodeArrays& nodes, const int
                          adaptive ? 0 : config.leaves, n - 1, costs, subtree.data(), state.data(),
                          collapsible.data(), area.data(), cost_leaf.data(), cost_interior.data()};
 
-  parallel_range(ctx, "collapse: leaf costs", 0, n, LeafCosts{a});
+  leaf_costs(ctx, a, n);
   const int32_t batches = static_cast<int32_t>(batch_begin.size()) - 1;
   for (int32_t t = 0; t < batches; ++t) {
     if (costs) parallel_range(ctx, "collapse: interior costs", batch_begin[t + 1], batch_begin[t], InteriorCosts<true>{a});
