@@ -195,6 +195,33 @@ def test_sort_of_many_codes_is_the_stable_order(native, crowded):
     np.testing.assert_array_equal(output.bvh.prims, vectorized.sort(codes))
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 1000, 70_001])
+def test_binary_ranges_from_the_build_are_the_binary_layout(native, n):
+    """Policy.binary_ranges: the build writes first/count of the binary layout into a spent
+    cluster array (build.inl binary_ranges), and the wrapper takes them for a new N; both are the
+    reference's binary_bvh, and without the flag the build returns none."""
+    from ploc.reference.spec.result import binary_bvh
+
+    module = native.native_module()
+    lo = np.random.default_rng(n).random((n, 3), dtype=np.float32)
+    boxes = np.stack([lo, lo + np.float32(0.01)], axis=1)
+    outputs = {}
+    for asked in (True, False):
+        policy = native.cxx_policy(module, binary_ranges=asked)
+        outputs[asked] = module.build(boxes, native.cxx_config(module, Config()), policy, record=False, progress=None)
+    out = outputs[True]
+    reference = binary_bvh(out["binary_lo"], out["binary_hi"], out["binary_left"], out["binary_right"], out["order"])
+    assert out["binary_ranges"].shape == (2, 2 * n - 1)
+    np.testing.assert_array_equal(out["binary_ranges"][0], reference.first)
+    np.testing.assert_array_equal(out["binary_ranges"][1], reference.count)
+    assert "binary_ranges" not in outputs[False]
+    native._leaf_ranges_cache.clear()
+    bvh = native.build_native(boxes, Config()).bvh
+    np.testing.assert_array_equal(bvh.first, reference.first)
+    np.testing.assert_array_equal(bvh.count, reference.count)
+    assert not bvh.first.flags.writeable and not bvh.count.flags.writeable
+
+
 def flat_scene(flat_axes: tuple, n: int = 300) -> np.ndarray:
     """Random small boxes whose centroids do not spread along `flat_axes`.
 

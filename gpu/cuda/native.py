@@ -156,15 +156,20 @@ _leaf_ranges_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 def _binary_bvh(out: dict) -> Bvh:
     """result.binary_bvh of the C++ arrays, with first/count of the binary layout (a function of N
     alone: -1/0 for the N-1 interior nodes, i/1 for leaf N-1+i) made once per N and shared
-    read-only, instead of two fresh (2N-1)-arrays per build."""
+    read-only, instead of two fresh (2N-1)-arrays per build. The native build writes them for a
+    new N (Policy.binary_ranges) into memory it has already mapped; otherwise they are made here."""
     n = len(out["order"])
     cached = _leaf_ranges_cache.get(n)  # read once: another thread may replace the entry meanwhile
     if cached is None:
-        reference = binary_bvh(out["binary_lo"][:0], out["binary_hi"][:0], out["binary_left"][:0],
-                               out["binary_right"][:0], out["order"])
-        for a in (reference.first, reference.count):
+        if "binary_ranges" in out:
+            first, count = out["binary_ranges"]
+        else:
+            reference = binary_bvh(out["binary_lo"][:0], out["binary_hi"][:0], out["binary_left"][:0],
+                                   out["binary_right"][:0], out["order"])
+            first, count = reference.first, reference.count
+        for a in (first, count):
             a.flags.writeable = False
-        cached = (reference.first, reference.count)
+        cached = (first, count)
         _leaf_ranges_cache.clear()  # one N at a time: a renderer rebuilds one scene
         _leaf_ranges_cache[n] = cached
     first, count = cached
@@ -178,6 +183,8 @@ def _run(module, primitives, config: Config, record, progress, **knobs) -> Build
     cxx = cxx_config(module, config)
     policy = cxx_policy(module, **knobs)
     boxes = _unchecked_boxes(primitives)
+    if hasattr(policy, "binary_ranges"):  # a module of an earlier commit (native_ab's BEFORE) has none
+        policy.binary_ranges = boxes is not None and len(boxes) not in _leaf_ranges_cache
     try:
         if boxes is None:
             raise ValueError("not float32 C-contiguous (N, 2, 3) boxes or (N, 3, 3) triangles")

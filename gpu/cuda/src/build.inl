@@ -58,6 +58,24 @@ std::string describe_bad_primitive(const float* b, int64_t i) {
 
 Context& context() { return Context::for_this_thread(); }
 
+#if !PLOC_CUDA
+// Policy::binary_ranges, in the block of `spent`, a cluster array the clustering is done with.
+HostArray<int32_t> binary_ranges(Context& ctx, int32_t n, DeviceArray<Cluster>& spent) {
+  const int64_t m = 2 * static_cast<int64_t>(n) - 1;
+  HostArray<Cluster> block = spent.to_host();
+  const size_t ints = block.size() * (sizeof(Cluster) / sizeof(int32_t));  // 8N >= 4N - 2
+  HostArray<int32_t> ranges(reinterpret_cast<int32_t*>(block.release()), ints);
+  int32_t* const first = ranges.data();
+  int32_t* const count = first + m;
+  for_each_index(ctx, "binary leaf ranges", 0, m, [=](int64_t v) {
+    const bool leaf = v >= n - 1;
+    first[v] = leaf ? static_cast<int32_t>(v - (n - 1)) : -1;
+    count[v] = leaf ? 1 : 0;
+  });
+  return ranges;
+}
+#endif
+
 // The whole build from boxes already in the backend's memory; the trees end on the host unless
 // `keep_on_device`, which the benchmark uses to time the device work alone.
 // With Policy::stage_timings each step's time goes to out->timings under its steps.py name.
@@ -115,6 +133,9 @@ void run(Context& ctx, const float* boxes, int32_t n, float largest, const Confi
   auto t2 = stage("sort");
   const IterationsResult iterations =
       iterate(ctx, n, s, config, policy, nodes, side_a.data(), side_b.data(), trace, progress, timings);
+#if !PLOC_CUDA
+  if (download_trees && policy.binary_ranges) out->binary.ranges = binary_ranges(ctx, n, side_b);
+#endif
   side_a = DeviceArray<Cluster>();  // the collapse needs the memory more
   side_b = DeviceArray<Cluster>();
   auto t3 = stage("nearest_neighbours, mutual_merges, compaction");

@@ -91,6 +91,7 @@ nb::dict build(Boxes boxes, const ploc::Config& config, const ploc::Policy* poli
   d["binary_left"] = to_numpy(std::move(out.binary.left), {m});
   d["binary_right"] = to_numpy(std::move(out.binary.right), {m});
   d["order"] = to_numpy(std::move(out.binary.order), {n});
+  if (out.binary.ranges.size()) d["binary_ranges"] = to_numpy(std::move(out.binary.ranges), {2, m});
   if (out.collapsed) {
     const size_t k = out.bvh.left.size();
     d["lo"] = to_numpy(std::move(out.bvh.lo), {k, 3});
@@ -280,6 +281,7 @@ void bind_config(nb::module_& m) {
       .def_rw("window_search", &ploc::Policy::window_search)
       .def_rw("iterations_per_sync", &ploc::Policy::iterations_per_sync)
       .def_rw("stage_timings", &ploc::Policy::stage_timings)
+      .def_rw("binary_ranges", &ploc::Policy::binary_ranges)
       .def_rw("parallel_threshold", &ploc::Policy::parallel_threshold)
       .def_rw("memory_limit_bytes", &ploc::Policy::memory_limit_bytes)
       .def_rw("sync_check", &ploc::Policy::sync_check);

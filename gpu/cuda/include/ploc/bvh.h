@@ -25,6 +25,9 @@ struct BinaryTree {
   HostArray<float> lo, hi;
   HostArray<int32_t> left, right;
   HostArray<int32_t> order;
+  // Policy::binary_ranges: first in [0, 2N-1), count in [2N-1, 4N-2) of a larger block (empty
+  // unless asked for).
+  HostArray<int32_t> ranges;
 };
 
 // The recorded run (debug mode only); field names follow the trace format.
