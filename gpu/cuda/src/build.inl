@@ -59,7 +59,9 @@ std::string describe_bad_primitive(const float* b, int64_t i) {
 Context& context() { return Context::for_this_thread(); }
 
 #if !PLOC_CUDA
-// Policy::binary_ranges, in the block of `spent`, a cluster array the clustering is done with.
+// Policy::binary_ranges, in the block of `spent`: a cluster array's block, from the block cache
+// one the clustering has mapped (its first iteration writes at least N/2 clusters of 32 bytes,
+// so the first 16N bytes), without the cache a fresh one.
 HostArray<int32_t> binary_ranges(Context& ctx, int32_t n, DeviceArray<Cluster>& spent) {
   const int64_t m = 2 * static_cast<int64_t>(n) - 1;
   HostArray<Cluster> block = spent.to_host();
@@ -133,9 +135,6 @@ void run(Context& ctx, const float* boxes, int32_t n, float largest, const Confi
   auto t2 = stage("sort");
   const IterationsResult iterations =
       iterate(ctx, n, s, config, policy, nodes, side_a.data(), side_b.data(), trace, progress, timings);
-#if !PLOC_CUDA
-  if (download_trees && policy.binary_ranges) out->binary.ranges = binary_ranges(ctx, n, side_b);
-#endif
   side_a = DeviceArray<Cluster>();  // the collapse needs the memory more
   side_b = DeviceArray<Cluster>();
   auto t3 = stage("nearest_neighbours, mutual_merges, compaction");
@@ -145,6 +144,13 @@ void run(Context& ctx, const float* boxes, int32_t n, float largest, const Confi
     out->collapsed = true;
   }
   auto t4 = stage("collapse");
+#if !PLOC_CUDA
+  if (download_trees && policy.binary_ranges) {
+    // A cluster array's size, so that the block cache hands back one the clustering mapped.
+    DeviceArray<Cluster> spent(n, ctx, "binary leaf ranges");
+    out->binary.ranges = binary_ranges(ctx, n, spent);
+  }
+#endif
   if (download_trees) {
     out->binary.lo = lo.to_host();
     out->binary.hi = hi.to_host();

@@ -66,10 +66,10 @@ struct Policy {
   // one uninterrupted stream of work apart from the reads it needs (frame, counts).
   bool stage_timings = true;
   // Native: also return the binary layout's first/count (-1/0 at the N-1 interior nodes, i/1 at
-  // leaf N-1+i; BinaryTree::ranges), written into the second cluster array once the clustering
-  // is done with it. Its first 16N bytes are already mapped (the first iteration keeps at least
-  // N/2 of its 32-byte clusters), where two new arrays would be 16N bytes of fresh memory, the
-  // dearest part of a cold build. The Python wrapper asks once per primitive count; CUDA ignores it.
+  // leaf N-1+i; BinaryTree::ranges), written at the end of the build into a cluster array's
+  // block from the block cache, which the clustering has mapped (build.inl binary_ranges), where
+  // two new arrays would be 16N bytes of fresh memory, the dearest part of a cold build. The
+  // Python wrapper asks once per primitive count; CUDA ignores it.
   bool binary_ranges = false;
   // Native: a pass over fewer elements than this runs on the calling thread. A fork-join of the
   // OpenMP threads costs microseconds on an idle machine but a scheduler time slice (milliseconds)
