@@ -59,12 +59,12 @@ std::string describe_bad_primitive(const float* b, int64_t i) {
 Context& context() { return Context::for_this_thread(); }
 
 #if !PLOC_CUDA
-// Policy::binary_ranges, in the block of `spent`: a cluster array's block, from the block cache
-// one the clustering has mapped (its first iteration writes at least N/2 clusters of 32 bytes,
-// so the first 16N bytes), without the cache a fresh one.
-HostArray<int32_t> binary_ranges(Context& ctx, int32_t n, DeviceArray<Cluster>& spent) {
+// Policy::binary_ranges. The block has a cluster array's size so that the block cache hands back
+// one the clustering has mapped (its first iteration writes at least N/2 clusters of 32 bytes, so
+// the first 16N bytes); without the cache it is fresh.
+HostArray<int32_t> binary_ranges(Context& ctx, int32_t n) {
   const int64_t m = 2 * static_cast<int64_t>(n) - 1;
-  HostArray<Cluster> block = spent.to_host();
+  HostArray<Cluster> block = DeviceArray<Cluster>(n, ctx, "binary leaf ranges").to_host();
   const size_t ints = block.size() * (sizeof(Cluster) / sizeof(int32_t));  // 8N >= 4N - 2
   HostArray<int32_t> ranges(reinterpret_cast<int32_t*>(block.release()), ints);
   int32_t* const first = ranges.data();
@@ -145,11 +145,7 @@ void run(Context& ctx, const float* boxes, int32_t n, float largest, const Confi
   }
   auto t4 = stage("collapse");
 #if !PLOC_CUDA
-  if (download_trees && policy.binary_ranges) {
-    // A cluster array's size, so that the block cache hands back one the clustering mapped.
-    DeviceArray<Cluster> spent(n, ctx, "binary leaf ranges");
-    out->binary.ranges = binary_ranges(ctx, n, spent);
-  }
+  if (download_trees && policy.binary_ranges) out->binary.ranges = binary_ranges(ctx, n);
 #endif
   if (download_trees) {
     out->binary.lo = lo.to_host();

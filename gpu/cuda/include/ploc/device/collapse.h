@@ -98,6 +98,9 @@ PLOC_HD void prefetch_children(const CollapseArrays& a, const Entry* entries, in
 #endif
 }
 
+// The SAH cost of a leaf of n primitives whose box has `area`: c_i · A · n, in this order.
+PLOC_HD float leaf_cost(float c_i, float area, int32_t n) { return (c_i * area) * static_cast<float>(n); }
+
 // A primitive's leaf: always collapsible, cost_interior = inf.
 struct LeafCosts {
   CollapseArrays a;
@@ -107,7 +110,7 @@ struct LeafCosts {
     a.state[v] = 1;
     if (!a.costs) return;
     const float area = frame_area(a, v);
-    const float leaf = (a.c_i * area) * 1.0f;
+    const float leaf = leaf_cost(a.c_i, area, 1);
     a.subtree[v].cost = leaf;
     if (a.area) {
       a.collapsible[v] = 1;
@@ -140,7 +143,7 @@ struct LeafCostsChunk {
       const float area = surface_area(lo[3 * k] * s, lo[3 * k + 1] * s, lo[3 * k + 2] * s, hi[3 * k] * s,
                                       hi[3 * k + 1] * s, hi[3 * k + 2] * s);
       subtree[k].size = 1;
-      subtree[k].cost = (c_i * area) * 1.0f;
+      subtree[k].cost = leaf_cost(c_i, area, 1);
       state[k] = 1;
     }
   }
@@ -163,7 +166,7 @@ struct InteriorCosts {
       return;
     }
     const float area = frame_area(a, v);
-    const float leaf = (a.c_i * area) * static_cast<float>(n);
+    const float leaf = leaf_cost(a.c_i, area, n);
     const float interior = ((a.c_t * area) + sl.cost) + sr.cost;
     const bool collapsible = a.max_leaf > 0 ? n <= a.max_leaf : leaf < interior;
     a.subtree[v].cost = collapsible ? leaf : interior;
