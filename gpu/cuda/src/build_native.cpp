@@ -2,6 +2,7 @@
 // OpenMP device system. Runs on any CPU; the shared tests compare it with the reference.
 #include "build.inl"
 #include "trace_rays.inl"
+#include "window_bench.inl"
 
 PLOC_NAMESPACE_BEGIN
 using namespace detail;  // the passes (include/ploc/device, block, native)

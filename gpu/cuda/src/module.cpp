@@ -172,6 +172,40 @@ nb::dict bench(Boxes boxes, const ploc::Config& config, int repeats, const ploc:
   return d;
 }
 
+#if !PLOC_BACKEND_CUDA
+nb::dict window_bench(Boxes boxes, const ploc::Config& config, int32_t clusters, int repeats,
+                      const ploc::Policy* policy_or_none) {
+  const ploc::Policy policy = policy_or_none ? *policy_or_none : ploc::Policy{};
+  ploc::WindowBenchResult r;
+  {
+    nb::gil_scoped_release released;
+    r = ploc::window_bench(boxes.data(), boxes.shape(0), config, clusters, repeats, policy);
+  }
+  nb::dict d;
+  d["milliseconds"] = r.milliseconds;
+  d["nn"] = r.nn;
+  d["radius"] = r.radius;
+  d["tile"] = std::string(r.tile);
+  return d;
+}
+
+nb::dict vector_pipes() {
+  ploc::VectorPipes p;
+  {
+    nb::gil_scoped_release released;
+    p = ploc::vector_pipes();
+  }
+  nb::dict d;
+  d["clock_ghz"] = p.clock_ghz;
+  d["max_per_cycle"] = p.max_per_cycle;
+  d["add_per_cycle"] = p.add_per_cycle;
+  d["mul_per_cycle"] = p.mul_per_cycle;
+  d["max_add_per_cycle"] = p.max_add_per_cycle;
+  d["max_mul_per_cycle"] = p.max_mul_per_cycle;
+  return d;
+}
+#endif
+
 // ploc::Config as one Python class whose attributes are ploc.reference.spec.config.Config's,
 // spelled as Python spells them (enum values as strings, leaves "adaptive" or a size), every
 // field bound from config_schema.h's list: the wrapper copies a Config field by field (native.py,
@@ -315,4 +349,10 @@ NB_MODULE(PLOC_MODULE, m) {
         "Closest hits of rays against a canonical BVH over (N, 3, 3) triangles (watertight test).");
   m.def("bench", &bench, "boxes"_a, "config"_a, "repeats"_a, nb::arg("policy").none() = nb::none(),
         "Time `repeats` builds (device events on CUDA, trees left on the device).");
+#if !PLOC_BACKEND_CUDA
+  m.def("window_bench", &window_bench, "boxes"_a, "config"_a, "clusters"_a, "repeats"_a,
+        nb::arg("policy").none() = nb::none(),
+        "Time the window search's tile on one thread over the first `clusters` clusters of the first iteration.");
+  m.def("vector_pipes", &vector_pipes, "This core's clock and its 8-float vector instructions a cycle, by kind.");
+#endif
 }

@@ -13,7 +13,8 @@ Builders, all on every core of this machine and all timed from primitives alread
   reference/tools/embree.py.
 Rounds interleave the builders (native, obvhs, Embree, native, ...) so that a burst of load from
 other processes on a shared machine hits all of them alike; each round takes the median of
-`--repeats` builds and the report takes the median over rounds. Ratios > 1 mean native is faster.
+`--repeats` builds, each builder's after one untimed build of its own, and the report takes the
+median over rounds. Ratios > 1 mean native is faster.
 Scenes are shared meshes (../shared/scenes) or NAME_xK, K tiled copies (gpu_bench.tiled).
 `--cold` adds, per round, one real `ploc build --impl native --json` process (its build_seconds,
 a CLI user's single build) against the first build of the fresh obvhs process of that round.
@@ -48,6 +49,13 @@ def machine() -> dict:
     model = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
                   if line.startswith("model name")), platform.processor())
     return {"cpu": model, "cores": os.cpu_count(), "load_average": os.getloadavg(), "date": time.strftime("%Y-%m-%d")}
+
+
+def warm_builds(module, boxes, config, repeats: int) -> list[float]:
+    """Milliseconds of `repeats` native builds after one untimed build, as obvhs_ploc times its
+    builder: both builders then start their timed builds with their threads running and their
+    memory mapped, whatever ran between the rounds."""
+    return module.bench(boxes, config, repeats + 1)["milliseconds"][1:]
 
 
 def main() -> None:
@@ -91,8 +99,7 @@ def main() -> None:
         cli = [str(Path(sys.executable).parent / "ploc"), "build", str(path), "--impl", "native", "--json", "--no-metrics"]
         module.bench(boxes, binary_tree, 1)  # warm-up (threads, page faults)
         for _ in range(args.rounds):
-            times["native"].append(statistics.median(
-                module.bench(boxes, binary_tree, args.repeats)["milliseconds"]))
+            times["native"].append(statistics.median(warm_builds(module, boxes, binary_tree, args.repeats)))
             run = subprocess.run([str(binary), str(path), str(args.repeats)], capture_output=True, text=True, check=True)
             times["obvhs"].append(statistics.median(float(line.split()[1]) for line in run.stdout.split("\n") if line))
             if args.cold:
@@ -101,9 +108,8 @@ def main() -> None:
                 out = subprocess.run(cli, capture_output=True, text=True, check=True)
                 times["native_cold_cli"].append(json.loads(out.stdout)["build_seconds"] * 1e3)
             times["embree_medium"].append(statistics.median(
-                embree.build_seconds(triangles, "medium") * 1e3 for _ in range(args.repeats)))
-            times["native_adaptive"].append(statistics.median(
-                module.bench(boxes, adaptive, args.repeats)["milliseconds"]))
+                [embree.build_seconds(triangles, "medium") * 1e3 for _ in range(args.repeats + 1)][1:]))
+            times["native_adaptive"].append(statistics.median(warm_builds(module, boxes, adaptive, args.repeats)))
         median = {k: statistics.median(v) for k, v in times.items()}
         report["scenes"][name] = {
             "triangles": len(triangles), "median_ms": median, "rounds_ms": times,

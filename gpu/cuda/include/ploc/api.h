@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "bvh.h"
 #include "config.h"
@@ -86,6 +87,30 @@ struct BenchResult {
   std::vector<int32_t> batch_begin;  // as BuildOutput::batch_begin (cluster counts per iteration)
 };
 BenchResult bench(const float* boxes, size_t n, const Config& config, int repeats, const Policy& policy = {});
+
+// Native only (reference/cli/programs/window_bound.py): the window search's tile on one thread,
+// as the build runs it, over the first `clusters` clusters of the first iteration (the sorted
+// leaves of `boxes`), timed `repeats` times; the neighbours it found (the build's own for every
+// cluster whose window lies inside the first `clusters`) and which tile ran (avx512, avx2 or
+// portable). The radius is config.radius, clamped to clusters - 1; the tile size is the
+// policy's search_tile.
+struct WindowBenchResult {
+  std::vector<double> milliseconds;
+  std::vector<int32_t> nn;
+  int32_t radius = 0;
+  const char* tile = "";
+};
+WindowBenchResult window_bench(const float* boxes, size_t n, const Config& config, int32_t clusters, int repeats,
+                               const Policy& policy = {});
+
+// Native only: this core's clock (a chain of dependent adds) and how many 8-float vector
+// instructions it retires a cycle over independent chains (0 without AVX2): of one kind, and of
+// two kinds in turn (max then add, max then multiply), which show whether the kinds share pipes.
+struct VectorPipes {
+  double clock_ghz = 0, max_per_cycle = 0, add_per_cycle = 0, mul_per_cycle = 0;
+  double max_add_per_cycle = 0, max_mul_per_cycle = 0;
+};
+VectorPipes vector_pipes();
 
 // CUDA: the device's name, compute capability, memory and peak bandwidth (for GB/s reports).
 std::string device_description();
