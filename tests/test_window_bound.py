@@ -101,3 +101,32 @@ def test_budget_is_the_floor_in_cycles():
 ])
 def test_verdict_names_what_limits(budget, arithmetic, measured, says):
     assert says in window_bound.verdict(budget, arithmetic, measured)
+
+
+def test_program_writes_its_report(native, tmp_path, monkeypatch, capsys):
+    """The whole program on a builtin scene: the table printed, the JSON and its markdown written
+    (by rename, no temporary left), every cycle count positive."""
+    import json
+    import sys
+
+    out = tmp_path / "bound.json"
+    monkeypatch.setattr(sys, "argv", ["window_bound", "--scene", "builtin:random:n=30000", "--radii", "2", "6",
+                                      "--window", "4096", "--repeats", "3", "--json", str(out)])
+    window_bound.main()
+    printed = capsys.readouterr().out
+    assert "budget: the search at 1.5x its bandwidth floor" in printed
+    report = json.loads(out.read_text())
+    assert report["primitives"] == 30000 and report["window"] == 4096
+    assert set(report["radii"]) == {"2", "6"}
+    assert all(v > 0 for v in report["cycles_per_cluster"].values())
+    assert out.with_suffix(".md").read_text().startswith("**builtin:random:n=30000**")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bound.json", "bound.md"]
+
+
+def test_program_refuses_a_single_radius(tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sys, "argv", ["window_bound", "--radii", "14", "--json", str(tmp_path / "x.json")])
+    with pytest.raises(SystemExit) as exit_:
+        window_bound.main()
+    assert exit_.value.code == 2
