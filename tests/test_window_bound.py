@@ -98,6 +98,7 @@ def test_budget_is_the_floor_in_cycles():
     (13.0, 9.8, 12.0, "fits the budget"),
     (9.0, 9.8, 30.0, "arithmetic alone exceeds the budget"),
     (13.0, 9.8, 34.5, "would have to fit in the remaining 3.2"),
+    (13.0, None, 20.0, "exceeds the budget by 7.0 cycles"),
 ])
 def test_verdict_names_what_limits(budget, arithmetic, measured, says):
     assert says in window_bound.verdict(budget, arithmetic, measured)
@@ -118,7 +119,10 @@ def test_program_writes_its_report(native, tmp_path, monkeypatch, capsys):
     report = json.loads(out.read_text())
     assert report["primitives"] == 30000 and report["window"] == 4096
     assert set(report["radii"]) == {"2", "6"}
-    assert all(v > 0 for v in report["cycles_per_cluster"].values())
+    cycles = report["cycles_per_cluster"]
+    assert cycles["budget_at_1.5x"] > 0 and cycles["tile_measured"] > 0
+    assert (cycles["arithmetic_alone"] is not None) == (report["tile"] == "avx2")
+    assert cycles["arithmetic_alone"] is None or cycles["arithmetic_alone"] > 0
     assert out.with_suffix(".md").read_text().startswith("**builtin:random:n=30000**")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bound.json", "bound.md"]
 

@@ -2,8 +2,10 @@
 // for reference/cli/programs/window_bound.py. The tile is timed on one thread over the first
 // iteration's clusters, the same WindowTileSearch the build runs; the clock and the vector pipes
 // are measured by chains of instructions whose cycles are known.
+#include <algorithm>
 #include <chrono>
-#include <cmath>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #if defined(__AVX2__)
@@ -119,7 +121,7 @@ VectorPipes vector_pipes() {
     const auto max = [](__m256 a, __m256 c) { return _mm256_max_ps(a, c); };
     const auto add = [](__m256 a, __m256 c) { return _mm256_add_ps(a, c); };
     const auto mul = [](__m256 a, __m256 c) { return _mm256_mul_ps(a, c); };
-    const float decay = 0.9999999f;  // 20M products of it stay near 0.14
+    const float decay = 0.9999999f;  // 1 - 2^-23: 20M products of it stay above 0.09
     p.max_per_cycle = per_cycle(max, 1.0f, p.clock_ghz);
     p.add_per_cycle = per_cycle(add, 1.0f, p.clock_ghz);
     p.mul_per_cycle = per_cycle(mul, decay, p.clock_ghz);

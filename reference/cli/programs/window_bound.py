@@ -18,10 +18,12 @@ nearest-neighbour search can, on the machine it runs on, from three measurements
    bytes (36 a cluster and iteration) over the copy bandwidth of all threads.
 
 The budget is the cycles a cluster and iteration may take on each core for the stage to run at
-1.5x its floor; the distance arithmetic alone needs `pairs per cluster / 8` times the cycles of
-one offset's float min/max/add/sub (window_avx2.h: 6 min/max, 3 subtractions, 2 additions per 8
-pairs) at the measured rate of the pipes they share. Where that exceeds the budget, no tile of
-this formulation can meet the goal on this CPU.
+1.5x its floor. For the AVX2 tile, the distance arithmetic alone needs `pairs per cluster / 8`
+times the cycles of one offset's float min/max/add/sub (window_avx2.h: 6 min/max, 3
+subtractions, 2 additions per 8 pairs) at the measured rate of the pipes they share. Where that
+exceeds the budget, no tile of this formulation can meet the goal on this CPU. (The AVX-512 and
+portable tiles get the measurement and the budget, not the bound: the pipes are measured for
+8-float instructions.)
 """
 
 from __future__ import annotations
@@ -39,8 +41,8 @@ from ploc.reference.cli.programs.native_profile import boxes_of, cluster_counts,
 from ploc.reference.tools.scenes import load_scene as load_spec
 from ploc.reference.tools.scenes import shared_scenes_dir
 
-LANES = 8  # the AVX2 tile's clusters a block
-SHARED_PIPE_OPS = 11  # per block and offset: 3 max, 3 min, 3 sub, 2 add (window_avx2.h half_union_area_x8)
+LANES = {"avx2": 8, "avx512": 16}  # clusters a block of the tile; the portable tile counted in blocks of 8
+SHARED_PIPE_OPS = 11  # per AVX2 block and offset: 3 max, 3 min, 3 sub, 2 add (window_avx2.h half_union_area_x8)
 BYTES_PER_CLUSTER = 36  # native_profile.stage_model: the cluster in, nn out, per iteration
 GOAL = 1.5
 
@@ -65,10 +67,13 @@ def budget_cycles(counts: list[int], bandwidth_gbs: float, clock_ghz: float, thr
     return GOAL * floor_s * clock_ghz * 1e9 * threads / sum(counts)
 
 
-def verdict(budget: float, arithmetic: float, measured: float) -> str:
-    """The table's conclusion, in cycles a cluster and iteration on each core."""
+def verdict(budget: float, arithmetic: float | None, measured: float) -> str:
+    """The table's conclusion, in cycles a cluster and iteration on each core; `arithmetic` None
+    where the tile's arithmetic bound is not known (another tile than AVX2's)."""
     if measured <= budget:
         return f"The tile as measured fits the budget: the search can run within {GOAL}x its floor here."
+    if arithmetic is None:
+        return f"The tile as measured exceeds the budget by {measured - budget:.1f} cycles."
     if arithmetic >= budget:
         return "The distance arithmetic alone exceeds the budget: no tile of this formulation meets the goal on this CPU."
     return (f"The distance arithmetic takes {arithmetic:.1f} of the budget's {budget:.1f} cycles; the tile's other work "
@@ -114,7 +119,9 @@ def main() -> None:
     for r in args.radii:
         out = module.window_bench(boxes, native.cxx_config(module, Config(radius=r)), window, args.repeats)
         cache[r] = {"ms": min(out["milliseconds"]), "radius": out["radius"], "tile": out["tile"]}
-    blocks = window / LANES
+    tile_kind = cache[args.radii[0]]["tile"]
+    lanes = LANES.get(tile_kind, 8)
+    blocks = window / lanes
     per_block = {r: cache[r]["ms"] * 1e-3 * ghz * 1e9 / blocks for r in args.radii}
     a, b = fit_line([cache[r]["radius"] for r in args.radii], [per_block[r] for r in args.radii])
     full = module.window_bench(boxes, native.cxx_config(module, Config(radius=args.radius)), n, max(3, args.repeats // 10))
@@ -125,15 +132,17 @@ def main() -> None:
     bandwidth = copy_bandwidth_gbs(threads=threads)
     tile = 1024
     pairs = pairs_per_cluster(counts, args.radius, tile)
+    # The bound counts window_avx2.h's instructions at the measured rate of 8-float ones: known
+    # for the AVX2 tile only.
     shared_rate = pipes["max_add_per_cycle"]
-    arithmetic = pairs / LANES * SHARED_PIPE_OPS / shared_rate
-    measured = pairs / LANES * b + a / LANES
+    arithmetic = pairs / lanes * SHARED_PIPE_OPS / shared_rate if tile_kind == "avx2" and shared_rate > 0 else None
+    measured = pairs / lanes * b + a / lanes
     budget = budget_cycles(counts, bandwidth, ghz, threads)
     first_iteration = min(full["milliseconds"]) * 1e-3 * ghz * 1e9 / n
 
     report = {
         "machine": machine(), "date": time.strftime("%Y-%m-%d %H:%M"), "scene": args.scene, "primitives": n,
-        "tile": cache[args.radii[0]]["tile"], "threads": threads, "pipes": pipes, "window": window,
+        "tile": tile_kind, "lanes": lanes, "threads": threads, "pipes": pipes, "window": window,
         "radii": {str(r): {**cache[r], "cycles_per_block": per_block[r]} for r in args.radii},
         "fit": {"overhead_cycles_per_block": a, "cycles_per_offset": b},
         "first_iteration_cycles_per_cluster": first_iteration, "bandwidth_gbs": bandwidth,
@@ -150,13 +159,15 @@ def main() -> None:
         "",
         f"The tile on one thread over the first {window:,} clusters (L2), best of {args.repeats}:",
         "",
-        "| radius | ms | cycles per block of 8 clusters |",
+        f"| radius | ms | cycles per block of {lanes} clusters |",
         "|---:|---:|---:|",
         *[f"| {cache[r]['radius']} | {cache[r]['ms']:.3f} | {per_block[r]:.1f} |" for r in args.radii],
         "",
-        f"Fit per block: {a:.1f} cycles + {b:.2f} cycles per offset (8 pairs); the float min/max/add/sub of "
-        f"one offset alone take {SHARED_PIPE_OPS / shared_rate:.2f} at the measured rate. The whole first iteration "
-        f"from memory at r = {args.radius}: {first_iteration:.1f} cycles a cluster on one thread.",
+        f"Fit per block: {a:.1f} cycles + {b:.2f} cycles per offset ({lanes} pairs)"
+        + (f"; the float min/max/add/sub of one offset alone take {SHARED_PIPE_OPS / shared_rate:.2f} at the measured "
+           f"rate" if arithmetic is not None else "")
+        + f". The whole first iteration from memory at r = {args.radius}: {first_iteration:.1f} cycles a cluster on one "
+        f"thread.",
         "",
         f"At r = {args.radius}, {pairs:.2f} pairs a cluster and iteration over {len(counts)} iterations "
         f"({sum(counts):,} cluster-iterations). Cycles a cluster and iteration on each core:",
@@ -164,7 +175,7 @@ def main() -> None:
         "| | cycles |",
         "|---|---:|",
         f"| budget: the search at {GOAL}x its bandwidth floor | {budget:.1f} |",
-        f"| the distance arithmetic alone, at the pipes' rate | {arithmetic:.1f} |",
+        *([f"| the distance arithmetic alone, at the pipes' rate | {arithmetic:.1f} |"] if arithmetic is not None else []),
         f"| the tile as measured (fit) | {measured:.1f} |",
         "",
         verdict(budget, arithmetic, measured),
