@@ -34,12 +34,42 @@ def _ploc(folder: Path, argv: list[str], **kw) -> subprocess.Popen:
                             stdout=kw.pop("stdout", subprocess.DEVNULL), stderr=subprocess.PIPE, **kw)
 
 
-def _wait(process: subprocess.Popen) -> tuple[int, bytes, int]:
-    """(exit status, stderr, peak resident kB) of a finished child, via wait4's resource usage."""
+def _wait(process: subprocess.Popen) -> tuple[int, bytes]:
+    """(exit status, stderr) of a finished child."""
     stderr = process.stderr.read()
-    _, status, usage = os.wait4(process.pid, 0)
-    process.returncode = os.waitstatus_to_exitcode(status)
-    return process.returncode, stderr, usage.ru_maxrss
+    return process.wait(), stderr
+
+
+# A child's ru_maxrss counts its parent's peak before the exec (Linux carries the old address
+# space's high-water mark over into the new process), so a child of this pytest worker would
+# report the worker's own peak, whatever ran in it before. Each signalled `ploc` is therefore
+# started by a small spawner, which prints its pid, then its peak resident kB from wait4, and
+# exits with its status; its stderr is the spawner's, its stdout /dev/null.
+SPAWNER = r"""
+import os, sys
+pid = os.posix_spawn(sys.executable, [sys.executable, "-m", "ploc.reference.cli.main", *sys.argv[1:]], os.environ,
+                     file_actions=[(os.POSIX_SPAWN_OPEN, 1, os.devnull, os.O_WRONLY, 0)])
+print(pid, flush=True)
+_, status, usage = os.wait4(pid, 0)
+print(usage.ru_maxrss, flush=True)
+code = os.waitstatus_to_exitcode(status)
+sys.exit(code if code >= 0 else 128 - code)
+"""
+
+
+def _spawned_ploc(folder: Path, argv: list[str]) -> tuple[subprocess.Popen, int]:
+    """(the spawner, the pid of its `ploc` child)."""
+    spawner = subprocess.Popen([sys.executable, "-c", SPAWNER, *argv], cwd=folder,
+                               env=dict(os.environ, PYTHONIOENCODING="utf-8"), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE)
+    return spawner, int(spawner.stdout.readline())
+
+
+def _wait_spawned(spawner: subprocess.Popen) -> tuple[int, bytes, int]:
+    """(exit status, stderr, peak resident kB) of the spawner's finished `ploc` child."""
+    peak_kb = int(spawner.stdout.readline())
+    code, stderr = _wait(spawner)
+    return code, stderr, peak_kb
 
 
 def test_signals_mid_write_leave_nothing(tmp_path):
@@ -50,19 +80,19 @@ def test_signals_mid_write_leave_nothing(tmp_path):
     # UTF-8 stream; another that a reader who closes the pipe early gets no complaint.
     odd = tmp_path / "odd"
     odd.mkdir()
-    children = {s: _ploc(folders[s], WRITE) for s in SIGNALS}
+    children = {s: _spawned_ploc(folders[s], WRITE) for s in SIGNALS}
     name_child = _ploc(odd, ["build", os.fsdecode(b"caf\xe9.obj")])
     pipe_child = _ploc(odd, ["scenes", "--json"], stdout=subprocess.PIPE)
     pipe_child.stdout.close()
     start = time.monotonic()
     sent = {}
     while len(sent) < len(children) and time.monotonic() - start < DEADLINE:
-        for s, child in children.items():
+        for s, (_, pid) in children.items():
             if s not in sent and any(p.name.startswith(".") for p in folders[s].iterdir()):
-                child.send_signal(s)  # the temporary trace exists: the write is under way
+                os.kill(pid, s)  # the temporary trace exists: the write is under way
                 sent[s] = time.monotonic() - start
         time.sleep(0.005)
-    results = {s: _wait(child) for s, child in children.items()}
+    results = {s: _wait_spawned(spawner) for s, (spawner, _) in children.items()}
     assert set(sent) == set(SIGNALS), f"no temporary file seen for {set(SIGNALS) - set(sent)}: {results}"
     for s, (code, stderr, rss_kb) in results.items():
         lines = stderr.decode().strip().splitlines()
@@ -70,9 +100,9 @@ def test_signals_mid_write_leave_nothing(tmp_path):
         assert lines == [f"ploc: interrupted ({s.name})"], f"{s.name}: {stderr[-500:]!r}"
         assert list(folders[s].iterdir()) == [], f"{s.name} left {[(p.name, p.stat().st_size) for p in folders[s].iterdir()]} after {sent}"
         assert rss_kb * 1024 < 1500 * MB, f"{s.name}: peak resident memory {rss_kb / 1024:.0f} MB"
-    code, stderr, _ = _wait(name_child)
+    code, stderr = _wait(name_child)
     assert code == 2 and stderr.count(b"\n") == 1 and b"caf\\udce9.obj: file not found" in stderr, stderr
-    code, stderr, _ = _wait(pipe_child)
+    code, stderr = _wait(pipe_child)
     assert code == 0 and stderr == b"", stderr
     assert list(odd.iterdir()) == []
 
