@@ -1,9 +1,9 @@
 // Native only: what bounds the window search on this CPU (api.h window_bench, vector_pipes),
 // for reference/cli/programs/window_bound.py. The tile is timed on one thread over the first
 // iteration's clusters, the same WindowTileSearch the build runs; the clock and the vector pipes
-// are measured by chains of instructions whose cycles are known.
+// are measured by chains of instructions whose cycles are known. Included after build.inl
+// (build_native.cpp), whose Clock and ms_since it times with.
 #include <algorithm>
-#include <chrono>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -15,12 +15,6 @@
 PLOC_NAMESPACE_BEGIN
 namespace {
 
-using BenchClock = std::chrono::steady_clock;
-
-double seconds_since(BenchClock::time_point t) {
-  return std::chrono::duration<double>(BenchClock::now() - t).count();
-}
-
 // Cycles per second of this core: a chain of dependent integer adds retires one a cycle.
 double measured_clock_ghz() {
 #if defined(__x86_64__)
@@ -28,7 +22,7 @@ double measured_clock_ghz() {
   double best = 0.0;
   for (int round = 0; round < 3; ++round) {
     int64_t x = 0;
-    const auto t = BenchClock::now();
+    const auto t = Clock::now();
     asm volatile(
         "mov %1, %%rcx\n"
         "1:\n"
@@ -38,7 +32,7 @@ double measured_clock_ghz() {
         : "+r"(x)
         : "r"(kAdds)
         : "rcx", "cc");
-    best = std::max(best, kAdds / seconds_since(t) / 1e9);
+    best = std::max(best, kAdds / (ms_since(t) * 1e6));
   }
   return best;
 #else
@@ -55,14 +49,14 @@ double per_cycle(Op op, float k, double ghz) {
   constexpr int kSteps = 20'000'000;
   const __m256 c = _mm256_set1_ps(k);
   __m256 a0 = c, a1 = c, a2 = c, a3 = c, a4 = c, a5 = c, a6 = c, a7 = c;
-  const auto t = BenchClock::now();
+  const auto t = Clock::now();
   for (int i = 0; i < kSteps; ++i) {
     a0 = op(a0, c), a1 = op(a1, c), a2 = op(a2, c), a3 = op(a3, c);
     a4 = op(a4, c), a5 = op(a5, c), a6 = op(a6, c), a7 = op(a7, c);
     // Keeps the chains in registers and the compiler from folding them.
     asm volatile("" : "+x"(a0), "+x"(a1), "+x"(a2), "+x"(a3), "+x"(a4), "+x"(a5), "+x"(a6), "+x"(a7));
   }
-  return 8.0 * kSteps / (seconds_since(t) * ghz * 1e9);
+  return 8.0 * kSteps / (ms_since(t) * ghz * 1e6);
 }
 #endif
 
@@ -98,9 +92,9 @@ WindowBenchResult window_bench(const float* boxes, size_t n, const Config& confi
   result.nn.assign(static_cast<size_t>(clusters), -1);
   const WindowTileSearch search{window.data(), s, clusters, radius, tile, config.ties, result.nn.data(), nullptr};
   for (int k = 0; k < repeats; ++k) {
-    const auto t = BenchClock::now();
+    const auto t = Clock::now();
     for (int32_t i = 0; i < tiles; ++i) search(i);
-    result.milliseconds.push_back(seconds_since(t) * 1e3);
+    result.milliseconds.push_back(ms_since(t));
   }
   result.radius = radius;
 #if PLOC_WINDOW_AVX512

@@ -124,14 +124,13 @@ def main() -> None:
     blocks = window / lanes
     per_block = {r: cache[r]["ms"] * 1e-3 * ghz * 1e9 / blocks for r in args.radii}
     a, b = fit_line([cache[r]["radius"] for r in args.radii], [per_block[r] for r in args.radii])
-    full = module.window_bench(boxes, native.cxx_config(module, Config(radius=args.radius)), n, max(3, args.repeats // 10))
-
     config = native.cxx_config(module, Config(radius=args.radius))
+    full = module.window_bench(boxes, config, n, max(3, args.repeats // 10))
+
     batch_begin = module.bench(boxes, config, 1)["batch_begin"]
     counts = cluster_counts(n, batch_begin)
     bandwidth = copy_bandwidth_gbs(threads=threads)
-    tile = 1024
-    pairs = pairs_per_cluster(counts, args.radius, tile)
+    pairs = pairs_per_cluster(counts, args.radius, native.cxx_policy(module).search_tile)  # the build's tile
     # The bound counts window_avx2.h's instructions at the measured rate of 8-float ones: known
     # for the AVX2 tile only.
     shared_rate = pipes["max_add_per_cycle"]
